@@ -2,8 +2,42 @@
 //!
 //! It knows no particular layer: semantic, occupancy, traversability and
 //! Gaussian layers live in their own plugin crates and implement [`Layer`].
+//! A scan flows `Scan` → [`prepare`] (transform, drop non-finite points,
+//! voxel downsample, `max_range`, free samples) → every layer's
+//! [`Layer::update`] in dependency order, each folding kernel-weighted
+//! evidence into its [`LayerGrid`] with [`integrate`].
+//!
+//! ```
+//! use mlmap_core::{Geometry, SparseKernel};
+//! let g = Geometry::new(0.1, 3).unwrap();
+//! assert_eq!(g.cells_per_block(), 64);
+//! let k = SparseKernel::new(1.0, 1.0).unwrap();
+//! assert!((k.value(0.5) - 0.1667).abs() < 1e-4);
+//! ```
+pub mod compat;
+pub mod error;
+pub mod file;
+pub mod geometry;
+pub mod grid;
+pub mod integrate;
+pub mod kernel;
+pub mod layer;
+pub mod map;
+pub mod prepare;
+pub mod rng;
 pub mod scan;
 pub mod transform;
+pub mod voxel;
 
+pub use compat::Compat;
+pub use error::{MapError, Result};
+pub use geometry::{BlockCoord, BlockKey, CellIndex, Geometry};
+pub use grid::LayerGrid;
+pub use integrate::{integrate, IntegrateReport, Support};
+pub use kernel::{KernelForm, KernelTable, SparseKernel};
+pub use layer::{CellState, CellValue, Layer, LayerView, Posterior, UpdateContext};
+pub use map::{InsertReport, LayerSummary, Map, MapParams, MapSummary};
+pub use prepare::{prepare, PrepareParams, PreparedScan};
 pub use scan::Scan;
 pub use transform::Transform;
+pub use voxel::PointCloud;

@@ -1,0 +1,182 @@
+//! The sparse kernel of Melkumyan & Ramos and its lookup table for hot loops.
+//!
+//! `k(d) = sf2·[(2 + cos 2πr)(1 − r)/3 + sin(2πr)/(2π)]` with `r = d/ell`,
+//! zero for `r ≥ 1`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{MapError, Result};
+
+/// Kernel parameters: signal variance `sf2` and length scale `ell` (metres).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SparseKernel {
+    pub sf2: f64,
+    pub ell: f64,
+}
+
+impl SparseKernel {
+    pub fn new(sf2: f64, ell: f64) -> Result<Self> {
+        if !(sf2.is_finite() && sf2 > 0.0) {
+            return Err(MapError::param(
+                "sf2",
+                format!("must be positive, got {sf2}"),
+            ));
+        }
+        if !(ell.is_finite() && ell > 0.0) {
+            return Err(MapError::param(
+                "ell",
+                format!("must be positive, got {ell}"),
+            ));
+        }
+        Ok(SparseKernel { sf2, ell })
+    }
+
+    /// The kernel in double precision.
+    pub fn value(&self, d: f64) -> f64 {
+        let r = d / self.ell;
+        if !(0.0..1.0).contains(&r) {
+            return 0.0;
+        }
+        let t = 2.0 * std::f64::consts::PI * r;
+        (self.sf2 * ((2.0 + t.cos()) * (1.0 - r) / 3.0 + t.sin() / (2.0 * std::f64::consts::PI)))
+            .max(0.0)
+    }
+
+    /// The original's single-precision evaluation: π as 3.1415926, no `r < 1`
+    /// test, negative values clamped to zero (so `k = 0` for `r ≳ 0.99`).
+    pub fn value_la3dm(&self, d: f32) -> f32 {
+        const PI: f32 = 3.141_592_6;
+        let r = d / self.ell as f32;
+        let t = 2.0 * PI * r;
+        let k = self.sf2 as f32 * ((2.0 + t.cos()) * (1.0 - r) / 3.0 + t.sin() / (2.0 * PI));
+        k.max(0.0)
+    }
+}
+
+/// Which evaluation of the kernel a table reproduces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KernelForm {
+    /// Double precision, positive on the whole open support.
+    Exact,
+    /// The original's float32 formula (zero from r ≈ 0.99 on).
+    La3dm,
+}
+
+const TABLE_INTERVALS: usize = 4096;
+
+/// `k` tabulated over `d²` with linear interpolation: no sqrt, sin or cos in
+/// the inner loop. The error against the formula is below 1e-6·sf2.
+#[derive(Clone, Debug)]
+pub struct KernelTable {
+    ell_sq: f32,
+    scale: f32,
+    values: Vec<f32>,
+}
+
+impl KernelTable {
+    pub fn new(kernel: &SparseKernel, form: KernelForm) -> Self {
+        let ell_sq = kernel.ell * kernel.ell;
+        let values = (0..=TABLE_INTERVALS + 1)
+            .map(|i| {
+                let d = (ell_sq * i as f64 / TABLE_INTERVALS as f64).sqrt();
+                match form {
+                    KernelForm::Exact => kernel.value(d) as f32,
+                    KernelForm::La3dm => kernel.value_la3dm(d as f32),
+                }
+            })
+            .collect();
+        KernelTable {
+            ell_sq: ell_sq as f32,
+            scale: TABLE_INTERVALS as f32 / ell_sq as f32,
+            values,
+        }
+    }
+
+    /// Squared support radius.
+    #[inline]
+    pub fn support_sq(&self) -> f32 {
+        self.ell_sq
+    }
+
+    /// `k` at squared distance `d2`; zero outside the support.
+    #[inline]
+    pub fn at_sq(&self, d2: f32) -> f32 {
+        if !(d2 < self.ell_sq) {
+            return 0.0;
+        }
+        let x = d2 * self.scale;
+        let i = x as usize;
+        let f = x - i as f32;
+        let (a, b) = (self.values[i], self.values[i + 1]);
+        a + f * (b - a)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reference_values_from_the_original() {
+        let k = SparseKernel::new(1.0, 1.0).unwrap();
+        let cases = [
+            (0.0, 1.0),
+            (0.1, 0.9363),
+            (0.25, 0.6592),
+            (0.5, 0.1667),
+            (0.75, 0.00751),
+        ];
+        for (d, want) in cases {
+            assert!((k.value(d) - want).abs() < 5e-5, "k({d}) = {}", k.value(d));
+            assert!((k.value_la3dm(d as f32) as f64 - want).abs() < 5e-5);
+        }
+        assert!((k.value(0.9) - 8.5e-5).abs() < 1e-6);
+        for d in [1.0, 1.2, 5.0] {
+            assert_eq!(k.value(d), 0.0);
+            assert_eq!(k.value_la3dm(d as f32), 0.0);
+        }
+    }
+
+    #[test]
+    fn reference_values_scale_with_ell_and_sf2() {
+        let k = SparseKernel::new(10.0, 0.3).unwrap();
+        assert!((k.value(0.3 * 0.25) - 6.592).abs() < 5e-4);
+        assert_eq!(k.value(0.3), 0.0);
+    }
+
+    #[test]
+    fn float32_formula_vanishes_near_the_support_edge() {
+        let k = SparseKernel::new(1.0, 1.0).unwrap();
+        for i in 0..=100 {
+            let r = 0.99 + 0.0001 * i as f32;
+            assert_eq!(k.value_la3dm(r), 0.0, "r = {r}");
+        }
+    }
+
+    #[test]
+    fn table_matches_the_formula() {
+        for (sf2, ell) in [(1.0, 1.0), (10.0, 0.3), (1.0, 0.2)] {
+            let k = SparseKernel::new(sf2, ell).unwrap();
+            let t = KernelTable::new(&k, KernelForm::Exact);
+            let mut worst = 0.0f64;
+            for i in 0..20_000 {
+                let d = ell * i as f64 / 20_000.0;
+                let err = (t.at_sq((d * d) as f32) as f64 - k.value(d)).abs();
+                worst = worst.max(err);
+            }
+            assert!(
+                worst < 1e-6 * sf2,
+                "sf2 {sf2} ell {ell}: worst error {worst}"
+            );
+            assert_eq!(t.at_sq((ell * ell) as f32), 0.0);
+            assert_eq!(t.at_sq(f32::NAN), 0.0);
+        }
+    }
+
+    #[test]
+    fn parameters_are_validated() {
+        assert!(SparseKernel::new(0.0, 0.3).is_err());
+        assert!(SparseKernel::new(1.0, -1.0).is_err());
+        assert!(SparseKernel::new(1.0, f64::NAN).is_err());
+    }
+}

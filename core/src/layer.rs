@@ -1,0 +1,127 @@
+//! The plugin seam: what a map layer must provide, and what layers exchange.
+//!
+//! A layer owns no storage; the map gives it its [`LayerGrid`] to update and
+//! read-only [`LayerView`]s of the layers it declared in [`Layer::reads`].
+//! Layers talk to each other only through [`Posterior`], never by type.
+
+use crate::compat::Compat;
+use crate::error::Result;
+use crate::geometry::Geometry;
+use crate::grid::LayerGrid;
+use crate::integrate::IntegrateReport;
+use crate::kernel::KernelTable;
+use crate::prepare::PreparedScan;
+
+/// Occupancy-style state of a cell. Layers without an occupancy notion
+/// report `Observed` for cells with evidence.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CellState {
+    Unknown,
+    Free,
+    Occupied,
+    Observed,
+}
+
+impl CellState {
+    pub fn is_known(self) -> bool {
+        self != CellState::Unknown
+    }
+}
+
+/// A cell's posterior in a layer-independent form.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Posterior<'a> {
+    /// Dirichlet: concentration of class `c` is `prior + evidence[c]`.
+    Categorical { evidence: &'a [f32], prior: f32 },
+    /// Beta(a, b).
+    Beta { a: f32, b: f32 },
+    /// Normal mean with its variance.
+    Gaussian { mean: f32, variance: f32 },
+}
+
+/// What a query returns for one layer.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CellValue {
+    pub state: CellState,
+    /// Most probable class (categorical layers).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub class: Option<u32>,
+    /// Class probabilities (categorical layers).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub probabilities: Option<Vec<f32>>,
+    /// Posterior mean: P(occupied), P(traversable), the field mean, or p(class).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p: Option<f32>,
+    /// Posterior variance (of the argmax class for categorical layers).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub variance: Option<f32>,
+}
+
+impl CellValue {
+    pub fn unknown() -> Self {
+        CellValue {
+            state: CellState::Unknown,
+            class: None,
+            probabilities: None,
+            p: None,
+            variance: None,
+        }
+    }
+}
+
+/// Read access to another layer's posterior.
+pub struct LayerView<'a> {
+    pub layer: &'a dyn Layer,
+    pub grid: &'a LayerGrid,
+    pub geometry: &'a Geometry,
+}
+
+impl<'a> LayerView<'a> {
+    /// Statistics of the cell containing `p`, if its block is allocated.
+    pub fn stats_at(&self, p: [f32; 3]) -> Option<&'a [f32]> {
+        let cell = self.geometry.cell_of_f32(p).ok()?;
+        let (block, local) = self.geometry.locate(cell);
+        self.grid.cell(block.key(), local)
+    }
+}
+
+/// Everything a layer may use while folding one scan.
+pub struct UpdateContext<'a> {
+    pub scan: &'a PreparedScan,
+    pub geometry: &'a Geometry,
+    pub kernel: &'a KernelTable,
+    pub compat: Compat,
+    pub seed: u64,
+    /// Views of the layers named by [`Layer::reads`], in that order, already
+    /// updated with this scan.
+    pub inputs: Vec<LayerView<'a>>,
+}
+
+/// A map layer plugin.
+pub trait Layer: Send + Sync {
+    /// Instance name, unique in a map (`semantic`, `friction`, ...).
+    fn name(&self) -> &str;
+    /// Plugin kind, used to rebuild the layer from a map file.
+    fn kind(&self) -> &'static str;
+    /// Names of the layers whose posteriors this layer reads.
+    fn reads(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// `f32` statistics per cell.
+    fn channels(&self) -> usize;
+    /// Rejects a scan this layer cannot use, before any layer changes.
+    fn check(&self, scan: &PreparedScan, compat: Compat) -> Result<()>;
+    /// Folds the scan's evidence into `grid`.
+    fn update(&self, ctx: &UpdateContext, grid: &mut LayerGrid) -> Result<IntegrateReport>;
+    /// The posterior of one cell's statistics.
+    fn posterior<'s>(&self, stats: &'s [f32]) -> Posterior<'s>;
+    /// State, class, mean and variance of a cell (`None`: unallocated block).
+    fn value(&self, stats: Option<&[f32]>) -> CellValue;
+    /// Parameters, to be saved with the map and given back to the plugin on load.
+    fn params(&self) -> serde_json::Value;
+    /// Class names (categorical layers).
+    fn class_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+}

@@ -1,0 +1,489 @@
+//! The multilayer map: geometry, kernel, preparation parameters, and the
+//! layers with their grids, updated in dependency order.
+
+use std::collections::BTreeMap;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::compat::Compat;
+use crate::error::{MapError, Result};
+use crate::geometry::{BlockKey, CellIndex, Geometry};
+use crate::grid::LayerGrid;
+use crate::integrate::IntegrateReport;
+use crate::kernel::{KernelForm, KernelTable, SparseKernel};
+use crate::layer::{CellState, CellValue, Layer, LayerView, UpdateContext};
+use crate::prepare::{prepare, PrepareParams, PreparedScan};
+use crate::scan::Scan;
+
+/// Map-wide parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapParams {
+    pub geometry: Geometry,
+    pub kernel: SparseKernel,
+    pub prepare: PrepareParams,
+    /// Seed of every sampled pseudo-measurement.
+    pub seed: u64,
+}
+
+impl MapParams {
+    pub fn compat(&self) -> Compat {
+        self.prepare.compat
+    }
+}
+
+/// What one scan insertion did.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct InsertReport {
+    pub sequence: u64,
+    pub hits: usize,
+    pub free_samples: usize,
+    pub dropped_non_finite: usize,
+    pub layers: Vec<(String, usize)>,
+}
+
+/// Per-layer statistics of the map.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct LayerSummary {
+    pub name: String,
+    pub kind: String,
+    pub blocks: usize,
+    pub cells: usize,
+    pub states: BTreeMap<String, usize>,
+    /// Most probable class → number of OCCUPIED cells (categorical layers).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub classes: BTreeMap<u32, usize>,
+    pub memory_bytes: usize,
+}
+
+/// Map-wide statistics.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct MapSummary {
+    pub scans: u64,
+    /// Blocks allocated by any layer.
+    pub blocks: usize,
+    /// `blocks × cells per block`.
+    pub cells: usize,
+    pub layers: Vec<LayerSummary>,
+    pub memory_bytes: usize,
+    pub bytes_per_cell: f64,
+}
+
+/// A multilayer BKI map.
+pub struct Map {
+    params: MapParams,
+    table: KernelTable,
+    layers: Vec<Box<dyn Layer>>,
+    grids: Vec<LayerGrid>,
+    scans: u64,
+}
+
+fn dependency_order(layers: &[Box<dyn Layer>]) -> Result<Vec<usize>> {
+    let names: Vec<&str> = layers.iter().map(|l| l.name()).collect();
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            return Err(MapError::layer(n, "two layers have this name"));
+        }
+    }
+    let deps: Vec<Vec<usize>> = layers
+        .iter()
+        .map(|l| {
+            l.reads()
+                .iter()
+                .map(|r| {
+                    names.iter().position(|n| n == r).ok_or_else(|| {
+                        MapError::layer(
+                            l.name(),
+                            format!("reads layer `{r}`, which the map does not have"),
+                        )
+                    })
+                })
+                .collect::<Result<Vec<_>>>()
+        })
+        .collect::<Result<_>>()?;
+    // Kahn's algorithm; ties keep the configured order.
+    let mut order = Vec::with_capacity(layers.len());
+    let mut placed = vec![false; layers.len()];
+    while order.len() < layers.len() {
+        let next = (0..layers.len()).find(|&i| !placed[i] && deps[i].iter().all(|&d| placed[d]));
+        match next {
+            Some(i) => {
+                placed[i] = true;
+                order.push(i);
+            }
+            None => {
+                let stuck = (0..layers.len())
+                    .find(|&i| !placed[i])
+                    .map_or("", |i| names[i]);
+                return Err(MapError::layer(stuck, "layers read each other in a cycle"));
+            }
+        }
+    }
+    Ok(order)
+}
+
+impl Map {
+    /// A new, empty map. Layers are reordered so every layer runs after those it reads.
+    pub fn new(params: MapParams, layers: Vec<Box<dyn Layer>>) -> Result<Self> {
+        let cells = params.geometry.cells_per_block();
+        let grids = layers
+            .iter()
+            .map(|l| LayerGrid::new(l.channels(), cells))
+            .collect();
+        Self::from_parts(params, layers, grids, 0)
+    }
+
+    /// A map from saved parts (see [`crate::file`]).
+    pub fn from_parts(
+        params: MapParams,
+        layers: Vec<Box<dyn Layer>>,
+        grids: Vec<LayerGrid>,
+        scans: u64,
+    ) -> Result<Self> {
+        params.prepare.validate()?;
+        if layers.is_empty() {
+            return Err(MapError::param("layers", "a map needs at least one layer"));
+        }
+        let order = dependency_order(&layers)?;
+        let mut slots: Vec<Option<(Box<dyn Layer>, LayerGrid)>> =
+            layers.into_iter().zip(grids).map(Some).collect();
+        let (layers, grids): (Vec<_>, Vec<_>) = order
+            .iter()
+            .map(|&i| slots[i].take().expect("each layer placed once"))
+            .unzip();
+        for (l, g) in layers.iter().zip(&grids) {
+            if g.channels() != l.channels()
+                || g.cells_per_block() != params.geometry.cells_per_block()
+            {
+                return Err(MapError::layer(
+                    l.name(),
+                    "stored statistics do not match the layer's shape",
+                ));
+            }
+        }
+        let form = match params.compat() {
+            Compat::Exact => KernelForm::Exact,
+            Compat::La3dm => KernelForm::La3dm,
+        };
+        let table = KernelTable::new(&params.kernel, form);
+        Ok(Map {
+            params,
+            table,
+            layers,
+            grids,
+            scans,
+        })
+    }
+
+    pub fn params(&self) -> &MapParams {
+        &self.params
+    }
+
+    pub fn geometry(&self) -> &Geometry {
+        &self.params.geometry
+    }
+
+    pub fn scans(&self) -> u64 {
+        self.scans
+    }
+
+    /// Layers in update order.
+    pub fn layers(&self) -> impl Iterator<Item = (&dyn Layer, &LayerGrid)> {
+        self.layers.iter().map(|l| &**l).zip(&self.grids)
+    }
+
+    pub fn layer(&self, name: &str) -> Option<(&dyn Layer, &LayerGrid)> {
+        self.layers().find(|(l, _)| l.name() == name)
+    }
+
+    pub fn layer_names(&self) -> Vec<String> {
+        self.layers.iter().map(|l| l.name().to_string()).collect()
+    }
+
+    /// Prepares a scan and folds it into every layer. On error the map is unchanged.
+    pub fn insert(&mut self, scan: &Scan) -> Result<InsertReport> {
+        let prepared = prepare(
+            scan,
+            self.scans,
+            &self.params.prepare,
+            &self.params.geometry,
+        )?;
+        self.insert_prepared(&prepared)
+    }
+
+    /// Folds an already prepared scan into every layer.
+    pub fn insert_prepared(&mut self, prepared: &PreparedScan) -> Result<InsertReport> {
+        let compat = self.params.compat();
+        for l in &self.layers {
+            l.check(prepared, compat)?;
+        }
+        let mut report = InsertReport {
+            sequence: prepared.sequence,
+            hits: prepared.hits.len(),
+            free_samples: prepared.free.len(),
+            dropped_non_finite: prepared.dropped_non_finite,
+            layers: Vec::new(),
+        };
+        for i in 0..self.layers.len() {
+            let (done, rest) = self.grids.split_at_mut(i);
+            let layer = &*self.layers[i];
+            let inputs = layer
+                .reads()
+                .iter()
+                .map(|r| {
+                    let j = self.layers[..i]
+                        .iter()
+                        .position(|l| l.name() == r)
+                        .expect("dependency order checked");
+                    LayerView {
+                        layer: &*self.layers[j],
+                        grid: &done[j],
+                        geometry: &self.params.geometry,
+                    }
+                })
+                .collect();
+            let ctx = UpdateContext {
+                scan: prepared,
+                geometry: &self.params.geometry,
+                kernel: &self.table,
+                compat,
+                seed: self.params.seed,
+                inputs,
+            };
+            let r: IntegrateReport = layer.update(&ctx, &mut rest[0])?;
+            report.layers.push((layer.name().to_string(), r.pairs));
+        }
+        self.scans += 1;
+        Ok(report)
+    }
+
+    /// Every layer's value at the cell containing `p`.
+    pub fn value_at(&self, p: [f64; 3]) -> Result<Vec<(String, CellValue)>> {
+        let cell = self.params.geometry.cell_of(p)?;
+        Ok(self.value_of_cell(cell))
+    }
+
+    pub fn value_of_cell(&self, cell: CellIndex) -> Vec<(String, CellValue)> {
+        let (block, local) = self.params.geometry.locate(cell);
+        self.layers()
+            .map(|(l, g)| (l.name().to_string(), l.value(g.cell(block.key(), local))))
+            .collect()
+    }
+
+    /// One layer's value at `p` (`None` if the layer does not exist).
+    pub fn layer_value_at(&self, layer: &str, p: [f64; 3]) -> Result<Option<CellValue>> {
+        let cell = self.params.geometry.cell_of(p)?;
+        let (block, local) = self.params.geometry.locate(cell);
+        Ok(self
+            .layer(layer)
+            .map(|(l, g)| l.value(g.cell(block.key(), local))))
+    }
+
+    /// Known cells of a layer whose centres lie in the box `[min, max]`.
+    pub fn cells_in_box(
+        &self,
+        layer: &str,
+        min: [f64; 3],
+        max: [f64; 3],
+    ) -> Result<Vec<(CellIndex, CellValue)>> {
+        let (l, g) = self
+            .layer(layer)
+            .ok_or_else(|| MapError::layer(layer, "no such layer"))?;
+        let geo = &self.params.geometry;
+        let lo = geo.cell_of(min)?;
+        let hi = geo.cell_of(max)?;
+        let mut out = Vec::new();
+        for z in lo.0[2]..=hi.0[2] {
+            for y in lo.0[1]..=hi.0[1] {
+                for x in lo.0[0]..=hi.0[0] {
+                    let c = CellIndex([x, y, z]);
+                    let centre = geo.cell_center(c);
+                    if (0..3).any(|a| centre[a] < min[a] || centre[a] > max[a]) {
+                        continue;
+                    }
+                    let (b, i) = geo.locate(c);
+                    let v = l.value(g.cell(b.key(), i));
+                    if v.state.is_known() {
+                        out.push((c, v));
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Walks the cells a ray crosses (3-D DDA) up to `max_range` and returns
+    /// the first one whose state in `layer` is OCCUPIED, with its distance.
+    pub fn cast_ray(
+        &self,
+        layer: &str,
+        origin: [f64; 3],
+        direction: [f64; 3],
+        max_range: f64,
+    ) -> Result<Option<(f64, CellIndex, CellValue)>> {
+        let (l, g) = self
+            .layer(layer)
+            .ok_or_else(|| MapError::layer(layer, "no such layer"))?;
+        let geo = &self.params.geometry;
+        let norm = direction.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !(norm > 0.0 && norm.is_finite()) {
+            return Err(MapError::param(
+                "direction",
+                "must be a non-zero finite vector",
+            ));
+        }
+        let d = [
+            direction[0] / norm,
+            direction[1] / norm,
+            direction[2] / norm,
+        ];
+        let res = geo.resolution();
+        let mut cell = geo.cell_of(origin)?;
+        let mut t_max = [0.0f64; 3];
+        let mut t_delta = [0.0f64; 3];
+        let mut step = [0i32; 3];
+        for a in 0..3 {
+            if d[a] > 0.0 {
+                step[a] = 1;
+                t_max[a] = ((cell.0[a] as f64 + 1.0) * res - origin[a]) / d[a];
+                t_delta[a] = res / d[a];
+            } else if d[a] < 0.0 {
+                step[a] = -1;
+                t_max[a] = (cell.0[a] as f64 * res - origin[a]) / d[a];
+                t_delta[a] = -res / d[a];
+            } else {
+                t_max[a] = f64::INFINITY;
+                t_delta[a] = f64::INFINITY;
+            }
+        }
+        let mut t = 0.0;
+        while t <= max_range {
+            let (b, i) = geo.locate(cell);
+            let v = l.value(g.cell(b.key(), i));
+            if v.state == CellState::Occupied {
+                return Ok(Some((t, cell, v)));
+            }
+            let a = (0..3)
+                .min_by(|&x, &y| t_max[x].total_cmp(&t_max[y]))
+                .expect("three axes");
+            t = t_max[a];
+            t_max[a] += t_delta[a];
+            cell.0[a] += step[a];
+        }
+        Ok(None)
+    }
+
+    /// Statistics of every layer.
+    pub fn summary(&self) -> MapSummary {
+        let n = self.params.geometry.cells_per_block();
+        let mut all: Vec<BlockKey> = self
+            .grids
+            .iter()
+            .flat_map(|g| g.iter().map(|(k, _)| k))
+            .collect();
+        all.par_sort_unstable();
+        all.dedup();
+        let layers: Vec<LayerSummary> = self
+            .layers()
+            .map(|(l, g)| {
+                let c = g.channels();
+                let (states, classes) = g
+                    .iter()
+                    .collect::<Vec<_>>()
+                    .par_iter()
+                    .map(|(_, data)| {
+                        let mut s = BTreeMap::<String, usize>::new();
+                        let mut k = BTreeMap::<u32, usize>::new();
+                        for cell in data.chunks_exact(c) {
+                            let v = l.value(Some(cell));
+                            let name = serde_json::to_value(v.state).expect("state serialises");
+                            *s.entry(name.as_str().unwrap_or("?").to_string())
+                                .or_default() += 1;
+                            if v.state == CellState::Occupied {
+                                if let Some(cls) = v.class {
+                                    *k.entry(cls).or_default() += 1;
+                                }
+                            }
+                        }
+                        (s, k)
+                    })
+                    .reduce(
+                        || (BTreeMap::new(), BTreeMap::new()),
+                        |(mut s1, mut k1), (s2, k2)| {
+                            for (a, b) in s2 {
+                                *s1.entry(a).or_default() += b;
+                            }
+                            for (a, b) in k2 {
+                                *k1.entry(a).or_default() += b;
+                            }
+                            (s1, k1)
+                        },
+                    );
+                LayerSummary {
+                    name: l.name().to_string(),
+                    kind: l.kind().to_string(),
+                    blocks: g.len(),
+                    cells: g.len() * n,
+                    states,
+                    classes,
+                    memory_bytes: g.memory_bytes(),
+                }
+            })
+            .collect();
+        let memory: usize = layers.iter().map(|l| l.memory_bytes).sum();
+        let cells = all.len() * n;
+        MapSummary {
+            scans: self.scans,
+            blocks: all.len(),
+            cells,
+            memory_bytes: memory,
+            bytes_per_cell: if cells > 0 {
+                memory as f64 / cells as f64
+            } else {
+                0.0
+            },
+            layers,
+        }
+    }
+
+    /// Adds another map's evidence to this one (BKI posteriors add). Both maps
+    /// must have the same parameters and layers.
+    pub fn merge(&mut self, other: &Map) -> Result<()> {
+        if self.params != other.params {
+            return Err(MapError::param(
+                "map",
+                "maps with different parameters cannot be merged",
+            ));
+        }
+        if self.layers.len() != other.layers.len() {
+            return Err(MapError::param(
+                "layers",
+                "maps with different layers cannot be merged",
+            ));
+        }
+        for (a, b) in self.layers.iter().zip(&other.layers) {
+            if a.name() != b.name() || a.kind() != b.kind() || a.params() != b.params() {
+                return Err(MapError::layer(a.name(), "differs between the two maps"));
+            }
+        }
+        for (g, o) in self.grids.iter_mut().zip(&other.grids) {
+            g.add(o);
+        }
+        self.scans += other.scans;
+        Ok(())
+    }
+
+    /// Parts for saving: parameters, layers, grids, scan count.
+    pub fn parts(&self) -> (&MapParams, &[Box<dyn Layer>], &[LayerGrid], u64) {
+        (&self.params, &self.layers, &self.grids, self.scans)
+    }
+
+    /// Removes every layer's evidence.
+    pub fn reset(&mut self) {
+        let n = self.params.geometry.cells_per_block();
+        for (g, l) in self.grids.iter_mut().zip(&self.layers) {
+            *g = LayerGrid::new(l.channels(), n);
+        }
+        self.scans = 0;
+    }
+}

@@ -1,0 +1,294 @@
+//! Training-data preparation: transform, drop non-finite points, voxel
+//! downsample, apply `max_range`, sample free space along the beams.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::compat::Compat;
+use crate::error::{MapError, Result};
+use crate::geometry::Geometry;
+use crate::scan::Scan;
+use crate::voxel::{downsample, PointCloud};
+
+/// The preparation parameters, by their original names.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PrepareParams {
+    /// Voxel edge of the downsampling (≤ 0: none).
+    pub ds_resolution: f64,
+    /// Spacing of free-space samples along a beam.
+    pub free_resolution: f64,
+    /// Hits farther than this from the sensor are dropped (≤ 0: no limit).
+    pub max_range: f64,
+    pub compat: Compat,
+}
+
+impl PrepareParams {
+    pub fn validate(&self) -> Result<()> {
+        if self.ds_resolution.is_nan() {
+            return Err(MapError::param("ds_resolution", "is NaN"));
+        }
+        if !(self.free_resolution.is_finite() && self.free_resolution > 0.0) {
+            return Err(MapError::param(
+                "free_resolution",
+                format!("must be positive, got {}", self.free_resolution),
+            ));
+        }
+        if self.max_range.is_nan() {
+            return Err(MapError::param("max_range", "is NaN"));
+        }
+        Ok(())
+    }
+}
+
+/// A scan ready for the layers, in the map frame.
+#[derive(Clone, Debug, Default)]
+pub struct PreparedScan {
+    /// 0-based number of this scan in the map's history (seeds the coupling RNG).
+    pub sequence: u64,
+    pub origin: [f32; 3],
+    /// Downsampled finite hits, at any range.
+    pub hits: PointCloud,
+    /// Per hit: within `max_range` of the origin.
+    pub in_range: Vec<bool>,
+    /// Downsampled free-space samples (class 0, occupancy 0).
+    pub free: Vec<[f32; 3]>,
+    /// The finite raw points in the map frame, before downsampling.
+    pub raw_positions: Vec<[f32; 3]>,
+    /// For each raw point, the hit (voxel) it was merged into.
+    pub raw_voxel: Vec<u32>,
+    /// Points dropped because a coordinate was NaN or infinite.
+    pub dropped_non_finite: usize,
+}
+
+impl PreparedScan {
+    /// Indices of the hits within range.
+    pub fn in_range_hits(&self) -> impl Iterator<Item = usize> + '_ {
+        self.in_range
+            .iter()
+            .enumerate()
+            .filter(|(_, &r)| r)
+            .map(|(i, _)| i)
+    }
+}
+
+fn channel_len_ok(name: &str, len: usize, points: usize, seq: u64) -> Result<()> {
+    if len != points {
+        return Err(MapError::BadScan {
+            scan: seq,
+            reason: format!("{name} has {len} values for {points} points"),
+        });
+    }
+    Ok(())
+}
+
+fn free_samples(
+    origin: [f32; 3],
+    hit: [f32; 3],
+    step: f64,
+    with_origin: bool,
+    out: &mut Vec<[f32; 3]>,
+) {
+    let o = [origin[0] as f64, origin[1] as f64, origin[2] as f64];
+    let d = [
+        hit[0] as f64 - o[0],
+        hit[1] as f64 - o[1],
+        hit[2] as f64 - o[2],
+    ];
+    let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    if with_origin {
+        out.push(origin);
+    }
+    if len <= 0.0 {
+        return;
+    }
+    let at = |t: f64| {
+        let s = t / len;
+        [
+            (o[0] + d[0] * s) as f32,
+            (o[1] + d[1] * s) as f32,
+            (o[2] + d[2] * s) as f32,
+        ]
+    };
+    let mut t = step;
+    while t < len {
+        out.push(at(t));
+        t += step;
+    }
+    if len > step {
+        out.push(at(len - step));
+    }
+}
+
+/// Prepares one scan. Fails, touching nothing, on mismatched channels or
+/// points outside the key range.
+pub fn prepare(
+    scan: &Scan,
+    sequence: u64,
+    params: &PrepareParams,
+    geometry: &Geometry,
+) -> Result<PreparedScan> {
+    let n = scan.points.len();
+    if let Some(l) = &scan.labels {
+        channel_len_ok("labels", l.len(), n, sequence)?;
+    }
+    if let Some(t) = &scan.traversability {
+        channel_len_ok("traversability", t.len(), n, sequence)?;
+    }
+    for (name, v) in &scan.fields {
+        channel_len_ok(&format!("field `{name}`"), v.len(), n, sequence)?;
+    }
+    if !scan.origin.iter().all(|v| v.is_finite()) {
+        return Err(MapError::BadScan {
+            scan: sequence,
+            reason: format!("sensor origin {:?} is not finite", scan.origin),
+        });
+    }
+    let origin = [
+        scan.origin[0] as f32,
+        scan.origin[1] as f32,
+        scan.origin[2] as f32,
+    ];
+    if !geometry.in_range(origin) {
+        return Err(MapError::BadScan {
+            scan: sequence,
+            reason: format!("sensor origin {origin:?} is outside the key range"),
+        });
+    }
+
+    let world = scan.map_points();
+    let keep: Vec<usize> = (0..n)
+        .filter(|&i| world[i].iter().all(|v| v.is_finite()))
+        .collect();
+    if let Some(&bad) = keep.iter().find(|&&i| !geometry.in_range(world[i])) {
+        let p = world[bad];
+        return Err(MapError::BadScan {
+            scan: sequence,
+            reason: format!(
+                "point {bad} at ({}, {}, {}) is outside the key range (±{:.0} m)",
+                p[0],
+                p[1],
+                p[2],
+                geometry.limit_m()
+            ),
+        });
+    }
+    let pick_f = |v: &Vec<f32>| keep.iter().map(|&i| v[i]).collect::<Vec<f32>>();
+    let raw = PointCloud {
+        positions: keep.iter().map(|&i| world[i]).collect(),
+        labels: scan
+            .labels
+            .as_ref()
+            .map(|l| keep.iter().map(|&i| l[i]).collect()),
+        traversability: scan.traversability.as_ref().map(pick_f),
+        fields: scan
+            .fields
+            .iter()
+            .map(|(k, v)| (k.clone(), pick_f(v)))
+            .collect(),
+    };
+    let down = downsample(&raw, params.ds_resolution)?;
+    let hits = down.cloud;
+
+    let max_sq = params.max_range * params.max_range;
+    let in_range: Vec<bool> = hits
+        .positions
+        .iter()
+        .map(|p| {
+            let d2: f64 = (0..3)
+                .map(|a| (p[a] as f64 - origin[a] as f64).powi(2))
+                .sum();
+            params.max_range <= 0.0 || d2 <= max_sq
+        })
+        .collect();
+
+    let with_origin = params.compat == Compat::La3dm;
+    let samples: Vec<[f32; 3]> = hits
+        .positions
+        .par_iter()
+        .zip(in_range.par_iter())
+        .filter(|(_, &r)| r)
+        .flat_map_iter(|(&p, _)| {
+            let mut v = Vec::new();
+            free_samples(origin, p, params.free_resolution, with_origin, &mut v);
+            v
+        })
+        .collect();
+    let free = downsample(
+        &PointCloud {
+            positions: samples,
+            ..Default::default()
+        },
+        params.ds_resolution,
+    )?
+    .cloud
+    .positions;
+
+    Ok(PreparedScan {
+        sequence,
+        origin,
+        hits,
+        in_range,
+        free,
+        raw_positions: raw.positions,
+        raw_voxel: down.voxel_of_point,
+        dropped_non_finite: n - keep.len(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params(compat: Compat) -> PrepareParams {
+        PrepareParams {
+            ds_resolution: -1.0,
+            free_resolution: 0.5,
+            max_range: 8.0,
+            compat,
+        }
+    }
+
+    #[test]
+    fn free_samples_follow_the_beam_rule() {
+        let mut v = Vec::new();
+        free_samples([0.0; 3], [1.2, 0.0, 0.0], 0.5, false, &mut v);
+        let xs: Vec<f32> = v.iter().map(|p| p[0]).collect();
+        assert_eq!(xs.len(), 3);
+        for (x, want) in xs.iter().zip([0.5, 1.0, 0.7]) {
+            assert!((x - want).abs() < 1e-6, "{xs:?}");
+        }
+        v.clear();
+        free_samples([0.0; 3], [0.4, 0.0, 0.0], 0.5, true, &mut v);
+        assert_eq!(v, vec![[0.0; 3]]);
+    }
+
+    #[test]
+    fn non_finite_points_are_dropped_and_far_hits_get_no_free_samples() {
+        let g = Geometry::new(0.1, 3).unwrap();
+        let mut scan = Scan::in_map_frame(
+            vec![[1.0, 0.0, 0.0], [f32::NAN, 0.0, 0.0], [9.0, 0.0, 0.0]],
+            [0.0; 3],
+        );
+        scan.labels = Some(vec![1, 2, 3]);
+        let p = prepare(&scan, 0, &params(Compat::Exact), &g).unwrap();
+        assert_eq!(p.dropped_non_finite, 1);
+        assert_eq!(p.hits.len(), 2);
+        assert_eq!(p.in_range, vec![true, false]);
+        assert_eq!(p.free.len(), 2); // 0.5 and 1.0 - 0.5 on the first beam
+        let la = prepare(&scan, 0, &params(Compat::La3dm), &g).unwrap();
+        assert_eq!(la.free.len(), 3); // plus the origin, once (voxel-merged duplicates stay separate without ds)
+    }
+
+    #[test]
+    fn mismatched_channels_and_far_points_are_errors() {
+        let g = Geometry::new(0.1, 3).unwrap();
+        let mut scan = Scan::in_map_frame(vec![[1.0, 0.0, 0.0]], [0.0; 3]);
+        scan.labels = Some(vec![1, 2]);
+        assert!(prepare(&scan, 3, &params(Compat::Exact), &g)
+            .unwrap_err()
+            .to_string()
+            .contains("scan 3"));
+        let scan = Scan::in_map_frame(vec![[1.0e9, 0.0, 0.0]], [0.0; 3]);
+        assert!(prepare(&scan, 0, &params(Compat::Exact), &g).is_err());
+    }
+}

@@ -1,0 +1,220 @@
+//! Voxel-grid downsampling: centroid position, majority label (ties to the
+//! smallest id), mean of float channels over their valid (non-NaN) values.
+
+use std::collections::BTreeMap;
+
+use rayon::prelude::*;
+
+use crate::error::{MapError, Result};
+
+const VOXEL_BITS: u32 = 21;
+const VOXEL_OFFSET: i64 = 1 << (VOXEL_BITS - 1);
+
+/// Points with their per-point channels, as fed to the layers.
+#[derive(Clone, Debug, Default)]
+pub struct PointCloud {
+    pub positions: Vec<[f32; 3]>,
+    pub labels: Option<Vec<u32>>,
+    pub traversability: Option<Vec<f32>>,
+    pub fields: BTreeMap<String, Vec<f32>>,
+}
+
+impl PointCloud {
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+}
+
+/// The voxels of a downsampling and, for each input point, the voxel it fell in.
+pub struct Downsampled {
+    pub cloud: PointCloud,
+    pub voxel_of_point: Vec<u32>,
+}
+
+fn voxel_key(p: [f32; 3], leaf: f64) -> Option<u64> {
+    let mut key = 0u64;
+    for v in p {
+        let i = (v as f64 / leaf).floor() as i64 + VOXEL_OFFSET;
+        if !(0..(1 << VOXEL_BITS)).contains(&i) {
+            return None;
+        }
+        key = key << VOXEL_BITS | i as u64;
+    }
+    Some(key)
+}
+
+fn majority(labels: &mut [u32]) -> u32 {
+    labels.sort_unstable();
+    let (mut best, mut best_n) = (labels[0], 0usize);
+    let mut i = 0;
+    while i < labels.len() {
+        let j = labels[i..]
+            .iter()
+            .position(|&l| l != labels[i])
+            .map_or(labels.len(), |k| i + k);
+        if j - i > best_n {
+            best = labels[i];
+            best_n = j - i;
+        }
+        i = j;
+    }
+    best
+}
+
+fn mean_of_valid(values: &[f32], members: &[u32]) -> f32 {
+    let (mut sum, mut n) = (0.0f64, 0u32);
+    for &m in members {
+        let v = values[m as usize];
+        if !v.is_nan() {
+            sum += v as f64;
+            n += 1;
+        }
+    }
+    if n == 0 {
+        f32::NAN
+    } else {
+        (sum / n as f64) as f32
+    }
+}
+
+/// Downsamples `cloud` with voxels of edge `leaf` anchored at the origin
+/// (voxel = `floor(p / leaf)`). With `leaf ≤ 0` every point is its own voxel.
+/// Output voxels are ordered by voxel coordinate, so the result does not
+/// depend on the thread count.
+pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<Downsampled> {
+    let n = cloud.len();
+    if leaf <= 0.0 {
+        return Ok(Downsampled {
+            cloud: cloud.clone(),
+            voxel_of_point: (0..n as u32).collect(),
+        });
+    }
+    let mut order: Vec<(u64, u32)> = cloud
+        .positions
+        .par_iter()
+        .enumerate()
+        .map(|(i, &p)| {
+            voxel_key(p, leaf).map(|k| (k, i as u32)).ok_or_else(|| {
+                MapError::param(
+                    "ds_resolution",
+                    format!("point {p:?} is too far from the origin for voxels of {leaf} m"),
+                )
+            })
+        })
+        .collect::<Result<_>>()?;
+    order.par_sort_unstable();
+
+    let mut starts: Vec<usize> = Vec::new();
+    for (i, w) in order.iter().enumerate() {
+        if i == 0 || w.0 != order[i - 1].0 {
+            starts.push(i);
+        }
+    }
+    starts.push(order.len());
+    let members: Vec<u32> = order.iter().map(|&(_, i)| i).collect();
+    let groups: Vec<&[u32]> = starts.windows(2).map(|w| &members[w[0]..w[1]]).collect();
+
+    let positions = groups
+        .par_iter()
+        .map(|g| {
+            let mut s = [0.0f64; 3];
+            for &m in *g {
+                let p = cloud.positions[m as usize];
+                for a in 0..3 {
+                    s[a] += p[a] as f64;
+                }
+            }
+            let k = g.len() as f64;
+            [(s[0] / k) as f32, (s[1] / k) as f32, (s[2] / k) as f32]
+        })
+        .collect();
+    let labels = cloud.labels.as_ref().map(|l| {
+        groups
+            .par_iter()
+            .map(|g| {
+                let mut v: Vec<u32> = g.iter().map(|&m| l[m as usize]).collect();
+                majority(&mut v)
+            })
+            .collect()
+    });
+    let traversability = cloud
+        .traversability
+        .as_ref()
+        .map(|t| groups.par_iter().map(|g| mean_of_valid(t, g)).collect());
+    let fields = cloud
+        .fields
+        .iter()
+        .map(|(name, v)| {
+            (
+                name.clone(),
+                groups.par_iter().map(|g| mean_of_valid(v, g)).collect(),
+            )
+        })
+        .collect();
+
+    let mut voxel_of_point = vec![0u32; n];
+    for (v, g) in groups.iter().enumerate() {
+        for &m in *g {
+            voxel_of_point[m as usize] = v as u32;
+        }
+    }
+    Ok(Downsampled {
+        cloud: PointCloud {
+            positions,
+            labels,
+            traversability,
+            fields,
+        },
+        voxel_of_point,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn centroid_majority_and_ties_to_the_smallest_label() {
+        let cloud = PointCloud {
+            positions: vec![
+                [0.01, 0.01, 0.01],
+                [0.03, 0.05, 0.07],
+                [0.05, 0.02, 0.02],
+                [0.15, 0.0, 0.0],
+                [0.19, 0.0, 0.0],
+            ],
+            labels: Some(vec![3, 2, 2, 5, 4]),
+            traversability: Some(vec![1.0, f32::NAN, 0.0, 1.0, 1.0]),
+            fields: BTreeMap::new(),
+        };
+        let d = downsample(&cloud, 0.1).unwrap();
+        assert_eq!(d.cloud.len(), 2);
+        assert_eq!(d.cloud.labels.as_ref().unwrap(), &vec![2, 4]);
+        let c = d.cloud.positions[0];
+        assert!((c[0] - 0.03).abs() < 1e-6 && (c[1] - 0.026_666_667).abs() < 1e-6);
+        assert_eq!(d.cloud.traversability.as_ref().unwrap(), &vec![0.5, 1.0]);
+        assert_eq!(d.voxel_of_point, vec![0, 0, 0, 1, 1]);
+    }
+
+    #[test]
+    fn negative_coordinates_floor_into_their_own_voxels() {
+        let cloud = PointCloud {
+            positions: vec![[-0.01, 0.0, 0.0], [0.01, 0.0, 0.0]],
+            ..Default::default()
+        };
+        assert_eq!(downsample(&cloud, 0.1).unwrap().cloud.len(), 2);
+    }
+
+    #[test]
+    fn non_positive_leaf_keeps_every_point() {
+        let cloud = PointCloud {
+            positions: vec![[0.0; 3], [0.0; 3]],
+            ..Default::default()
+        };
+        assert_eq!(downsample(&cloud, -1.0).unwrap().cloud.len(), 2);
+    }
+}

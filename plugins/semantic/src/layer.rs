@@ -1,0 +1,105 @@
+//! The semantic layer as a map plugin.
+
+use mlmap_core::{
+    CellValue, Compat, IntegrateReport, Layer, LayerGrid, MapError, Posterior, PreparedScan,
+    Result, UpdateContext,
+};
+
+use crate::params::SemanticParams;
+use crate::posterior::dirichlet_value;
+use crate::update::fold;
+
+/// Dirichlet layer over `num_class` classes.
+pub struct SemanticLayer {
+    name: String,
+    params: SemanticParams,
+    compat: Compat,
+}
+
+impl SemanticLayer {
+    pub fn new(name: &str, params: SemanticParams, compat: Compat) -> Result<Self> {
+        params.validate().map_err(|r| MapError::layer(name, r))?;
+        Ok(SemanticLayer {
+            name: name.to_string(),
+            params,
+            compat,
+        })
+    }
+
+    pub fn params_typed(&self) -> &SemanticParams {
+        &self.params
+    }
+}
+
+impl Layer for SemanticLayer {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn kind(&self) -> &'static str {
+        "semantic"
+    }
+
+    fn channels(&self) -> usize {
+        self.params.num_class
+    }
+
+    fn check(&self, scan: &PreparedScan, compat: Compat) -> Result<()> {
+        let Some(labels) = &scan.hits.labels else {
+            return Err(MapError::BadScan {
+                scan: scan.sequence,
+                reason: format!(
+                    "layer `{}` needs per-point labels and the scan has none",
+                    self.name
+                ),
+            });
+        };
+        if compat == Compat::Exact {
+            if let Some((i, l)) = labels
+                .iter()
+                .enumerate()
+                .find(|(_, &l)| l as usize >= self.params.num_class)
+            {
+                return Err(MapError::BadScan {
+                    scan: scan.sequence,
+                    reason: format!(
+                        "label {l} at voxel {i} is not below num_class {} (layer `{}`)",
+                        self.params.num_class, self.name
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn update(&self, ctx: &UpdateContext, grid: &mut LayerGrid) -> Result<IntegrateReport> {
+        Ok(fold(ctx, grid, self.params.num_class))
+    }
+
+    fn posterior<'s>(&self, stats: &'s [f32]) -> Posterior<'s> {
+        Posterior::Categorical {
+            evidence: stats,
+            prior: self.params.prior,
+        }
+    }
+
+    fn value(&self, stats: Option<&[f32]>) -> CellValue {
+        match stats {
+            None => CellValue::unknown(),
+            // la3dm: the original updates every cell of a touched block, so all are known.
+            Some(e) => dirichlet_value(
+                e,
+                self.params.prior,
+                self.compat == Compat::La3dm || e.iter().any(|&v| v > 0.0),
+            ),
+        }
+    }
+
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(&self.params).expect("params serialise")
+    }
+
+    fn class_names(&self) -> Vec<String> {
+        self.params.class_names.clone()
+    }
+}

@@ -1,0 +1,41 @@
+//! One scan's evidence: in-range hits with their class plus free samples as class 0.
+
+use mlmap_core::{
+    integrate, Compat, IntegrateReport, LayerGrid, PreparedScan, Support, UpdateContext,
+};
+
+/// Training set of the semantic layer: `(positions, classes)`.
+pub fn training_set(scan: &PreparedScan) -> (Vec<[f32; 3]>, Vec<u32>) {
+    let labels = scan.hits.labels.as_deref().unwrap_or(&[]);
+    let mut positions = Vec::with_capacity(scan.hits.len() + scan.free.len());
+    let mut classes = Vec::with_capacity(positions.capacity());
+    for i in scan.in_range_hits() {
+        positions.push(scan.hits.positions[i]);
+        classes.push(labels[i]);
+    }
+    positions.extend_from_slice(&scan.free);
+    classes.resize(positions.len(), 0);
+    (positions, classes)
+}
+
+pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid, num_class: usize) -> IntegrateReport {
+    let (positions, classes) = training_set(ctx.scan);
+    let support = match ctx.compat {
+        Compat::Exact => Support::Exact,
+        Compat::La3dm => Support::La3dm,
+    };
+    // Classes ≥ num_class only pass `check` in la3dm mode, where the original ignores them.
+    integrate(
+        grid,
+        ctx.geometry,
+        ctx.kernel,
+        support,
+        &positions,
+        |stats, i, k| {
+            let c = classes[i] as usize;
+            if c < num_class {
+                stats[c] += k;
+            }
+        },
+    )
+}
