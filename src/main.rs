@@ -1,1 +1,249 @@
-fn main() {}
+//! The `mlmap` command.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{anyhow, bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use mlmap::{bench, config, dataset, eval, progress, setup, summary};
+use serde_json::json;
+
+#[derive(Parser)]
+#[command(
+    name = "mlmap",
+    version,
+    about = "Multilayer Bayesian kernel inference mapping"
+)]
+struct Cli {
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    /// Print a machine-readable JSON summary on stdout.
+    #[arg(long, global = true)]
+    json: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Args, Clone)]
+struct ConfigArgs {
+    /// Method YAML (config/methods/*.yaml).
+    #[arg(long)]
+    method: Option<PathBuf>,
+    /// Dataset YAML (config/datasets/*.yaml); its values override the method's.
+    #[arg(long)]
+    dataset: Option<PathBuf>,
+    /// Override any parameter: --set key=value (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Map a dataset and write DIR/map.mlmap and DIR/summary.json.
+    Run {
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Every layer's value at a point.
+    Query {
+        #[arg(long)]
+        map: PathBuf,
+        /// x,y,z in the map frame.
+        #[arg(long, allow_hyphen_values = true)]
+        point: String,
+    },
+    /// Evaluate a map.
+    Eval {
+        #[command(subcommand)]
+        what: EvalCommand,
+    },
+    /// Time the mapping of a dataset: per-scan median/min/max and peak memory.
+    Bench {
+        #[command(flatten)]
+        cfg: ConfigArgs,
+    },
+    /// Parameters, layers, cell counts and memory of a map file.
+    Info { map: PathBuf },
+}
+
+#[derive(Subcommand)]
+enum EvalCommand {
+    /// Point-query mIoU (S-BKI protocol) against the dataset's ground truth.
+    Points {
+        #[arg(long)]
+        map: PathBuf,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// Semantic layer to score.
+        #[arg(long, default_value = "semantic")]
+        layer: String,
+    },
+}
+
+fn load_config(a: &ConfigArgs) -> Result<config::RawConfig> {
+    let c = config::load(a.method.as_deref(), a.dataset.as_deref(), &a.sets)?;
+    for w in &c.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(c)
+}
+
+fn parse_point(s: &str) -> Result<[f64; 3]> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .map_err(|_| anyhow!("--point {s}: `{t}` is not a number"))
+        })
+        .collect::<Result<_>>()?;
+    if v.len() != 3 {
+        bail!("--point {s}: expected x,y,z");
+    }
+    Ok([v[0], v[1], v[2]])
+}
+
+fn print(json_mode: bool, value: &serde_json::Value, human: impl FnOnce() -> String) {
+    if json_mode {
+        println!("{}", serde_json::to_string_pretty(value).expect("json"));
+    } else {
+        print!("{}", human());
+    }
+}
+
+fn run(cli: &Cli) -> Result<()> {
+    match &cli.command {
+        Command::Run { cfg, out } => {
+            let c = load_config(cfg)?;
+            let source = dataset::open(&c)?;
+            let mut map = setup::new_map(&c)?;
+            std::fs::create_dir_all(out)
+                .with_context(|| format!("cannot create {}", out.display()))?;
+            let t = Instant::now();
+            let bar = progress::bar(source.len() as u64, "mapping");
+            for i in 0..source.len() {
+                let scan = source.scan(i)?;
+                map.insert(&scan)
+                    .with_context(|| format!("scan {i} of {}", source.describe()))?;
+                bar.inc(1);
+            }
+            bar.finish_and_clear();
+            let seconds = t.elapsed().as_secs_f64();
+            let path = out.join("map.mlmap");
+            setup::save_map(&map, &path)?;
+            let s = summary::summarize(&map, Some(&path));
+            let mut v = serde_json::to_value(&s)?;
+            v["seconds"] = json!(seconds);
+            v["dataset"] = json!(source.describe());
+            v["config"] = c.to_json();
+            std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&v)?)
+                .with_context(|| format!("cannot write {}", out.join("summary.json").display()))?;
+            print(cli.json, &v, || {
+                format!(
+                    "{}map written to {} ({seconds:.2} s)\n",
+                    s.table(),
+                    path.display()
+                )
+            });
+        }
+        Command::Query { map, point } => {
+            let p = parse_point(point)?;
+            let m = setup::load_map(map)?;
+            let values = m.value_at(p)?;
+            let obj: serde_json::Map<String, serde_json::Value> = values
+                .iter()
+                .map(|(n, v)| (n.clone(), serde_json::to_value(v).expect("json")))
+                .collect();
+            let v = json!({ "point": p, "layers": obj });
+            print(cli.json, &v, || {
+                values
+                    .iter()
+                    .map(|(n, v)| format!("{n}: {}\n", serde_json::to_string(v).expect("json")))
+                    .collect()
+            });
+        }
+        Command::Eval {
+            what: EvalCommand::Points { map, cfg, layer },
+        } => {
+            let c = load_config(cfg)?;
+            let m = setup::load_map(map)?;
+            let source = dataset::open(&c)?;
+            let names = m
+                .layer(layer)
+                .map(|(l, _)| l.class_names())
+                .unwrap_or_default();
+            let e = eval::eval_points(&m, layer, source.as_ref(), &names)?;
+            let v = serde_json::to_value(&e)?;
+            print(cli.json, &v, || {
+                let mut t = format!(
+                    "{} points, {} classes present\ninput mIoU {:.2}  map mIoU {:.2}  (accuracy {:.2} / {:.2})\n",
+                    e.points, e.classes_present, e.input_miou, e.map_miou, e.input_accuracy, e.map_accuracy
+                );
+                for c in &e.per_class {
+                    t.push_str(&format!(
+                        "{:>3} {:<14} {:>8}  {:6.2}  {:6.2}\n",
+                        c.class, c.name, c.gt_points, c.input_iou, c.map_iou
+                    ));
+                }
+                t
+            });
+        }
+        Command::Bench { cfg } => {
+            let c = load_config(cfg)?;
+            let source = dataset::open(&c)?;
+            let mut map = setup::new_map(&c)?;
+            let bar = progress::bar(source.len() as u64, "bench");
+            let r = bench::bench(&mut map, source.as_ref(), |_| bar.inc(1))?;
+            bar.finish_and_clear();
+            let v = serde_json::to_value(&r)?;
+            print(cli.json, &v, || {
+                format!(
+                    "{} scans, {} threads, layers {:?}\nper scan: median {:.2} ms  min {:.2}  max {:.2}\npeak RSS {:.1} MB, {} blocks, {} cells, {:.1} bytes/cell\n",
+                    r.scans, r.threads, r.layers, r.per_scan_ms.median, r.per_scan_ms.min, r.per_scan_ms.max, r.peak_rss_mb, r.blocks, r.cells, r.bytes_per_cell
+                )
+            });
+        }
+        Command::Info { map } => {
+            let m = setup::load_map(map)?;
+            let s = summary::summarize(&m, Some(map));
+            let mut v = serde_json::to_value(&s)?;
+            v["params"] = serde_json::to_value(m.params())?;
+            v["file_bytes"] = json!(std::fs::metadata(map).map(|x| x.len()).unwrap_or(0));
+            print(cli.json, &v, || {
+                let p = m.params();
+                format!(
+                    "{}resolution {} m, block_depth {}, sf2 {}, ell {}, compat {:?}\nlayers: {}\n",
+                    s.table(),
+                    p.geometry.resolution(),
+                    p.geometry.block_depth(),
+                    p.kernel.sf2,
+                    p.kernel.ell,
+                    p.compat(),
+                    m.layer_names().join(", ")
+                )
+            });
+        }
+    }
+    Ok(())
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Some(n) = cli.threads {
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build_global()
+        {
+            eprintln!("error: cannot start {n} threads: {e}");
+            std::process::exit(1);
+        }
+    }
+    if let Err(e) = run(&cli) {
+        let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+        eprintln!("error: {}", chain.join(": "));
+        std::process::exit(1);
+    }
+}

@@ -45,6 +45,8 @@ impl SparseKernel {
     /// The original's single-precision evaluation: π as 3.1415926, no `r < 1`
     /// test, negative values clamped to zero (so `k = 0` for `r ≳ 0.99`).
     pub fn value_la3dm(&self, d: f32) -> f32 {
+        // The original's literal, kept for bit-level parity.
+        #[allow(clippy::approx_constant)]
         const PI: f32 = 3.141_592_6;
         let r = d / self.ell as f32;
         let t = 2.0 * PI * r;

@@ -1,0 +1,40 @@
+# Self-supervised traversability labelling, TartanAir.
+# Filter parameters: tartan_air_filter_parameter.yaml of ganlumomo/traversability_labeling_ws;
+# elevation map: its TartanAir elevation-mapping config (reference-behaviour.md §6).
+# These are also the paper's values: θ_crit 1.0 rad, h_crit 0.12 m, ρ_crit 0.05 m, 0.1 m map.
+
+elevation_map:
+  resolution: 0.1              # m
+  length_in_x: 80.0            # m
+  length_in_y: 80.0            # m
+  robot_centric: true          # the map follows the camera, axes stay aligned with `map`
+  min_variance: 1.0e-4         # m²
+  max_variance: 1.0e4          # m²
+  mahalanobis_distance_threshold: 2.5
+  multi_height_noise: 2.0e-5   # m²
+  sensor_processor:
+    type: perfect
+
+traversability:
+  surface_normals:
+    radius: 0.12               # m
+  slope:
+    critical_value: 1.0        # θ_crit, rad
+  step:
+    first_window_radius: 0.11  # m
+    second_window_radius: 0.11 # m
+    critical_value: 0.12       # h_crit, m
+    critical_cell_number: 4
+  roughness:
+    estimation_radius: 0.15    # m
+    critical_value: 0.05       # ρ_crit, m
+  weights:
+    slope: 0.3333333333333333
+    step: 0.3333333333333333
+    roughness: 0.3333333333333333
+  threshold: 0.5
+  zero_if_any_critical: false  # true = the paper's "score 0 if any characteristic is critical"
+
+projection:
+  max_height_difference: null  # original: no height check
+  unknown_as_untraversable: false  # original writes 0 for unlabelled pixels; here 255

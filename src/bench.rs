@@ -1,0 +1,99 @@
+//! Timing per scan and peak memory of mapping a dataset.
+
+use std::time::Instant;
+
+use anyhow::Result;
+use mlmap_core::Map;
+use mlmap_datasets::ScanSource;
+use serde::Serialize;
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Timing {
+    pub median: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchResult {
+    pub scans: usize,
+    pub threads: usize,
+    pub layers: Vec<String>,
+    /// Wall time of `Map::insert` per scan (preparation included, file reading excluded), ms.
+    pub per_scan_ms: Timing,
+    pub peak_rss_mb: f64,
+    pub blocks: usize,
+    pub cells: usize,
+    pub bytes_per_cell: f64,
+}
+
+/// Peak resident set size of this process (VmHWM), in MB.
+pub fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .map(str::to_string)
+        })
+        .and_then(|l| {
+            l.split_whitespace()
+                .nth(1)
+                .and_then(|v| v.parse::<f64>().ok())
+        })
+        .map_or(0.0, |kb| kb / 1024.0)
+}
+
+pub fn timing(ms: &[f64]) -> Timing {
+    let mut v = ms.to_vec();
+    v.sort_by(f64::total_cmp);
+    let median = if v.is_empty() {
+        0.0
+    } else if v.len() % 2 == 1 {
+        v[v.len() / 2]
+    } else {
+        (v[v.len() / 2 - 1] + v[v.len() / 2]) / 2.0
+    };
+    Timing {
+        median,
+        min: v.first().copied().unwrap_or(0.0),
+        max: v.last().copied().unwrap_or(0.0),
+    }
+}
+
+/// Maps every scan, reading each just before its insertion (one scan in memory at a time).
+pub fn bench(
+    map: &mut Map,
+    source: &dyn ScanSource,
+    on_scan: impl Fn(usize),
+) -> Result<BenchResult> {
+    let mut ms = Vec::with_capacity(source.len());
+    for i in 0..source.len() {
+        let scan = source.scan(i)?;
+        let t = Instant::now();
+        map.insert(&scan)?;
+        ms.push(t.elapsed().as_secs_f64() * 1e3);
+        drop(scan);
+        on_scan(i);
+    }
+    let s = map.summary();
+    Ok(BenchResult {
+        scans: source.len(),
+        threads: rayon::current_num_threads(),
+        layers: map.layer_names(),
+        per_scan_ms: timing(&ms),
+        peak_rss_mb: peak_rss_mb(),
+        blocks: s.blocks,
+        cells: s.cells,
+        bytes_per_cell: s.bytes_per_cell,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn median_of_even_and_odd_counts() {
+        assert_eq!(super::timing(&[3.0, 1.0, 2.0]).median, 2.0);
+        assert_eq!(super::timing(&[4.0, 1.0, 2.0, 3.0]).median, 2.5);
+    }
+}

@@ -1,0 +1,346 @@
+//! Original-style YAML configuration: a method file and a dataset file with
+//! the original parameter names (dataset values win), then `--set key=value`
+//! overrides. Every key is checked against the table below: an unknown key is
+//! an error naming it and its file; a value of the wrong type in a file falls
+//! back to the default with a warning, as roscpp's typed lookups do (the
+//! original `free_thresh: "free_thresh"`), while a bad `--set` is an error.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{anyhow, bail, Context, Result};
+use serde::Deserialize;
+use serde_yaml_ng::{Mapping, Value};
+
+/// Expected type of a parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Ty {
+    Float,
+    Int,
+    Bool,
+    Str,
+    /// Structured values (lists, mappings) checked by their own parser.
+    Any,
+}
+
+/// Every key mlmap accepts, with its type and what reads it.
+const KEYS: &[(&str, Ty, &str)] = &[
+    // Map and kernel.
+    ("resolution", Ty::Float, "cell edge (m)"),
+    (
+        "block_depth",
+        Ty::Int,
+        "octree depth of a block; a block has 2^(block_depth-1) cells per axis",
+    ),
+    ("sf2", Ty::Float, "kernel signal variance"),
+    ("ell", Ty::Float, "kernel length scale (m)"),
+    (
+        "free_resolution",
+        Ty::Float,
+        "spacing of free-space samples along a beam (m)",
+    ),
+    (
+        "ds_resolution",
+        Ty::Float,
+        "voxel downsampling leaf (m); < 0 disables",
+    ),
+    (
+        "max_range",
+        Ty::Float,
+        "hits farther than this are dropped (m); < 0 disables",
+    ),
+    ("compat", Ty::Str, "exact | la3dm"),
+    ("seed", Ty::Int, "seed of sampled pseudo-measurements"),
+    (
+        "layers",
+        Ty::Any,
+        "the map's layers (mlmap extension); default: one semantic layer",
+    ),
+    // Semantic layer.
+    (
+        "num_class",
+        Ty::Int,
+        "number of classes including class 0 = free",
+    ),
+    ("prior", Ty::Float, "Dirichlet prior of every class"),
+    // Beta layers.
+    ("prior_A", Ty::Float, "Beta prior α"),
+    ("prior_B", Ty::Float, "Beta prior β"),
+    ("free_thresh", Ty::Float, "occupancy below this is FREE"),
+    (
+        "occupied_thresh",
+        Ty::Float,
+        "occupancy above this is OCCUPIED",
+    ),
+    (
+        "var_thresh",
+        Ty::Float,
+        "occupancy variance above this is UNKNOWN",
+    ),
+    // Dataset.
+    ("format", Ty::Str, "pcd | semantickitti | synthetic"),
+    (
+        "dir",
+        Ty::Str,
+        "data folder (relative paths: from the YAML file's folder)",
+    ),
+    ("prefix", Ty::Str, "PCD file prefix: <dir>/<prefix>_<i>.pcd"),
+    ("scan_num", Ty::Int, "number of scans"),
+    ("input_data_prefix", Ty::Str, "SemanticKITTI point folder"),
+    (
+        "input_label_prefix",
+        Ty::Str,
+        "SemanticKITTI input label folder",
+    ),
+    (
+        "gt_label_prefix",
+        Ty::Str,
+        "SemanticKITTI ground-truth label folder",
+    ),
+    ("lidar_pose_file", Ty::Str, "SemanticKITTI pose file"),
+    (
+        "label_set",
+        Ty::Str,
+        "label set file (config/labels/*.yaml) or a built-in name",
+    ),
+    ("synthetic", Ty::Any, "synthetic world configuration"),
+    // Read by the original nodes; accepted here, used by the ROS nodes or ignored offline.
+    ("topic", Ty::Str, "marker topic (ROS)"),
+    ("topic_free", Ty::Str, "free-cell marker topic (ROS)"),
+    (
+        "topic2",
+        Ty::Str,
+        "free-cell marker topic (ROS, static node)",
+    ),
+    ("static_frame", Ty::Str, "fixed frame for TF lookups (ROS)"),
+    ("min_z", Ty::Float, "colour map lower bound (ROS markers)"),
+    ("max_z", Ty::Float, "colour map upper bound (ROS markers)"),
+    ("original_size", Ty::Bool, "unused by the original"),
+    ("predict", Ty::Bool, "unused by the original"),
+    ("query", Ty::Bool, "S-BKI: query scans for evaluation"),
+    ("visualize", Ty::Bool, "S-BKI: publish markers"),
+    (
+        "evaluation_result_prefix",
+        Ty::Str,
+        "S-BKI evaluation output folder",
+    ),
+    ("fx", Ty::Float, "camera intrinsics"),
+    ("fy", Ty::Float, "camera intrinsics"),
+    ("cx", Ty::Float, "camera intrinsics"),
+    ("cy", Ty::Float, "camera intrinsics"),
+    ("depth_scaling", Ty::Float, "depth image units per metre"),
+    (
+        "traversability_img_folder",
+        Ty::Str,
+        "traversability label folder",
+    ),
+    ("semantic_img_folder", Ty::Str, "semantic label folder"),
+];
+
+fn key_type(key: &str) -> Option<Ty> {
+    KEYS.iter().find(|(k, _, _)| *k == key).map(|(_, t, _)| *t)
+}
+
+fn type_ok(ty: Ty, v: &Value) -> bool {
+    match ty {
+        Ty::Float => v.as_f64().is_some(),
+        Ty::Int => v.as_i64().is_some(),
+        Ty::Bool => v.as_bool().is_some(),
+        Ty::Str => v.is_string(),
+        Ty::Any => true,
+    }
+}
+
+/// One merged configuration: values with the file they came from.
+#[derive(Clone, Debug, Default)]
+pub struct RawConfig {
+    values: BTreeMap<String, (Value, Origin)>,
+    pub warnings: Vec<String>,
+}
+
+#[derive(Clone, Debug)]
+enum Origin {
+    File(PathBuf),
+    CommandLine,
+}
+
+impl RawConfig {
+    /// Merges a YAML file into the configuration (its values win).
+    pub fn load_file(&mut self, path: &Path) -> Result<()> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read config {}", path.display()))?;
+        let doc: Value = serde_yaml_ng::from_str(&text)
+            .map_err(|e| anyhow!("config {}: {e}", path.display()))?;
+        let map = match doc {
+            Value::Mapping(m) => m,
+            Value::Null => Mapping::new(),
+            _ => bail!(
+                "config {}: expected a mapping of parameter names to values",
+                path.display()
+            ),
+        };
+        for (k, v) in map {
+            let key = k.as_str().ok_or_else(|| {
+                anyhow!("config {}: a key is not a string: {k:?}", path.display())
+            })?;
+            let ty = key_type(key)
+                .ok_or_else(|| anyhow!("config {}: unknown parameter `{key}`", path.display()))?;
+            if !type_ok(ty, &v) {
+                self.warnings.push(format!(
+                    "config {}: parameter `{key}` has a value of the wrong type ({}); using the default",
+                    path.display(),
+                    serde_yaml_ng::to_string(&v).unwrap_or_default().trim()
+                ));
+                self.values.remove(key);
+                continue;
+            }
+            self.values
+                .insert(key.to_string(), (v, Origin::File(path.to_path_buf())));
+        }
+        Ok(())
+    }
+
+    /// Applies a `key=value` override; the value is parsed as a YAML scalar.
+    pub fn set(&mut self, assignment: &str) -> Result<()> {
+        let (key, text) = assignment
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--set {assignment}: expected KEY=VALUE"))?;
+        let key = key.trim();
+        let ty = key_type(key)
+            .ok_or_else(|| anyhow!("--set {assignment}: unknown parameter `{key}`"))?;
+        let v: Value =
+            serde_yaml_ng::from_str(text).map_err(|e| anyhow!("--set {assignment}: {e}"))?;
+        if !type_ok(ty, &v) {
+            bail!("--set {assignment}: `{key}` expects a {ty:?} value");
+        }
+        self.values
+            .insert(key.to_string(), (v, Origin::CommandLine));
+        Ok(())
+    }
+
+    pub fn get(&self, key: &str) -> Option<&Value> {
+        self.values.get(key).map(|(v, _)| v)
+    }
+
+    pub fn f64_or(&self, key: &str, default: f64) -> f64 {
+        self.get(key).and_then(Value::as_f64).unwrap_or(default)
+    }
+
+    pub fn i64_or(&self, key: &str, default: i64) -> i64 {
+        self.get(key).and_then(Value::as_i64).unwrap_or(default)
+    }
+
+    pub fn str_or<'a>(&'a self, key: &str, default: &'a str) -> &'a str {
+        self.get(key).and_then(Value::as_str).unwrap_or(default)
+    }
+
+    pub fn has(&self, key: &str) -> bool {
+        self.values.contains_key(key)
+    }
+
+    /// A path value: relative paths from a file are resolved against the file's folder.
+    pub fn path(&self, key: &str) -> Option<PathBuf> {
+        let (v, origin) = self.values.get(key)?;
+        let p = PathBuf::from(v.as_str()?);
+        Some(match origin {
+            Origin::File(f) if p.is_relative() => f.parent().unwrap_or(Path::new(".")).join(p),
+            _ => p,
+        })
+    }
+
+    /// Deserialises a structured value (e.g. `layers`, `synthetic`).
+    pub fn structured<T: for<'de> Deserialize<'de>>(&self, key: &str) -> Result<Option<T>> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(v) => serde_yaml_ng::from_value(v.clone())
+                .map(Some)
+                .map_err(|e| anyhow!("parameter `{key}`: {e}")),
+        }
+    }
+
+    /// Every value as a flat JSON object (for summaries).
+    pub fn to_json(&self) -> serde_json::Value {
+        let m: serde_json::Map<String, serde_json::Value> = self
+            .values
+            .iter()
+            .map(|(k, (v, _))| {
+                (
+                    k.clone(),
+                    serde_json::to_value(v).unwrap_or(serde_json::Value::Null),
+                )
+            })
+            .collect();
+        serde_json::Value::Object(m)
+    }
+}
+
+/// Loads `method` then `dataset` (dataset wins), then applies `sets`.
+pub fn load(method: Option<&Path>, dataset: Option<&Path>, sets: &[String]) -> Result<RawConfig> {
+    let mut c = RawConfig::default();
+    if let Some(m) = method {
+        c.load_file(m)?;
+    }
+    if let Some(d) = dataset {
+        c.load_file(d)?;
+    }
+    for s in sets {
+        c.set(s)?;
+    }
+    Ok(c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn dataset_overrides_method_and_set_overrides_both() {
+        let d = tempfile::tempdir().unwrap();
+        let m = write(d.path(), "m.yaml", "resolution: 0.1\nsf2: 10.0\nell: 0.3\n");
+        let s = write(d.path(), "d.yaml", "resolution: 0.3\ndir: data/seq\n");
+        let c = load(Some(&m), Some(&s), &["ell=0.5".to_string()]).unwrap();
+        assert_eq!(c.f64_or("resolution", 0.0), 0.3);
+        assert_eq!(c.f64_or("sf2", 0.0), 10.0);
+        assert_eq!(c.f64_or("ell", 0.0), 0.5);
+        assert_eq!(c.path("dir").unwrap(), d.path().join("data/seq"));
+    }
+
+    #[test]
+    fn unknown_keys_are_errors_naming_key_and_file() {
+        let d = tempfile::tempdir().unwrap();
+        let m = write(d.path(), "m.yaml", "resolutoin: 0.1\n");
+        let e = load(Some(&m), None, &[]).unwrap_err().to_string();
+        assert!(e.contains("resolutoin") && e.contains("m.yaml"), "{e}");
+        assert!(load(None, None, &["nope=1".into()])
+            .unwrap_err()
+            .to_string()
+            .contains("nope"));
+    }
+
+    #[test]
+    fn ill_typed_file_values_fall_back_with_a_warning_but_bad_sets_fail() {
+        let d = tempfile::tempdir().unwrap();
+        let m = write(
+            d.path(),
+            "m.yaml",
+            "free_thresh: free_thresh\noccupied_thresh: 0.7\n",
+        );
+        let c = load(Some(&m), None, &[]).unwrap();
+        assert!(!c.has("free_thresh"));
+        assert!(c.warnings[0].contains("free_thresh"));
+        assert!(load(None, None, &["resolution=abc".into()]).is_err());
+        assert!(load(None, None, &["resolution".into()]).is_err());
+    }
+
+    #[test]
+    fn integers_are_accepted_where_floats_are_expected() {
+        let c = load(None, None, &["free_resolution=100".into()]).unwrap();
+        assert_eq!(c.f64_or("free_resolution", 0.0), 100.0);
+    }
+}

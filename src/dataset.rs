@@ -1,0 +1,103 @@
+//! Opening the dataset a configuration describes.
+
+use std::path::PathBuf;
+
+use anyhow::{anyhow, bail, Context, Result};
+use mlmap_datasets::{LabelSet, PcdSequence, ScanSource, SemanticKitti, SemanticKittiOptions};
+
+use crate::config::RawConfig;
+
+/// The dataset format: the `format` key, else inferred from the folder.
+pub fn format(cfg: &RawConfig) -> Result<String> {
+    if let Some(f) = cfg.get("format").and_then(|v| v.as_str()) {
+        return Ok(f.to_string());
+    }
+    let dir = cfg
+        .path("dir")
+        .ok_or_else(|| anyhow!("the dataset has no `format` and no `dir`"))?;
+    Ok(if dir
+        .join(cfg.str_or("input_data_prefix", "velodyne/"))
+        .is_dir()
+    {
+        "semantickitti"
+    } else {
+        "pcd"
+    }
+    .to_string())
+}
+
+/// The configured label set: `label_set` (a built-in name or a file), else the format's own.
+pub fn label_set(cfg: &RawConfig) -> Result<Option<LabelSet>> {
+    match cfg.get("label_set").and_then(|v| v.as_str()) {
+        Some("semantickitti") => Ok(Some(LabelSet::semantickitti())),
+        Some(_) => {
+            let p = cfg.path("label_set").expect("string value");
+            Ok(Some(
+                LabelSet::from_file(&p).with_context(|| format!("label set {}", p.display()))?,
+            ))
+        }
+        None if cfg.has("dir") && format(cfg).ok().as_deref() == Some("semantickitti") => {
+            Ok(Some(LabelSet::semantickitti()))
+        }
+        None => Ok(None),
+    }
+}
+
+fn folder(cfg: &RawConfig, key: &str, default: &str) -> String {
+    cfg.str_or(key, default).trim_end_matches('/').to_string()
+}
+
+fn dir(cfg: &RawConfig) -> Result<PathBuf> {
+    let d = cfg
+        .path("dir")
+        .ok_or_else(|| anyhow!("the dataset needs `dir` (the data folder)"))?;
+    if !d.is_dir() {
+        bail!("dataset folder {} does not exist", d.display());
+    }
+    Ok(d)
+}
+
+fn scan_num(cfg: &RawConfig) -> Result<Option<usize>> {
+    match cfg.get("scan_num") {
+        None => Ok(None),
+        Some(v) => {
+            let n = v.as_i64().unwrap_or(-1);
+            if n < 0 {
+                bail!("parameter `scan_num` must be non-negative, got {n}");
+            }
+            Ok(Some(n as usize))
+        }
+    }
+}
+
+/// Opens the configured scans.
+pub fn open(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
+    let fmt = format(cfg)?;
+    Ok(match fmt.as_str() {
+        "pcd" => {
+            let d = dir(cfg)?;
+            let prefix = match cfg.get("prefix").and_then(|v| v.as_str()) {
+                Some(p) => p.to_string(),
+                None => d
+                    .file_name()
+                    .and_then(|n| n.to_str())
+                    .unwrap_or("")
+                    .to_string(),
+            };
+            match scan_num(cfg)? {
+                Some(n) => Box::new(PcdSequence::new(d, prefix, n)),
+                None => Box::new(PcdSequence::discover(d, prefix)),
+            }
+        }
+        "semantickitti" => {
+            let options = SemanticKittiOptions {
+                input_labels: Some(folder(cfg, "input_label_prefix", "predictions")),
+                ground_truth_labels: Some(folder(cfg, "gt_label_prefix", "labels")),
+                scan_num: scan_num(cfg)?,
+                label_set: label_set(cfg)?.unwrap_or_else(LabelSet::semantickitti),
+            };
+            Box::new(SemanticKitti::open(dir(cfg)?, options)?)
+        }
+        other => bail!("unknown dataset format `{other}` (known: pcd, semantickitti)"),
+    })
+}

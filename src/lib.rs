@@ -1,0 +1,33 @@
+//! mlmap: multilayer Bayesian kernel inference mapping.
+//!
+//! The facade over the workspace: the map core ([`core`]), the layer plugins
+//! ([`semantic`], [`occupancy`]), the dataset readers ([`datasets`]), and the
+//! configuration, evaluation and benchmark code the `mlmap` command uses.
+//!
+//! ```no_run
+//! use std::path::Path;
+//! let cfg = mlmap::config::load(
+//!     Some(Path::new("config/methods/semantic_bki.yaml")),
+//!     Some(Path::new("config/datasets/sim_unstructured_annotated.yaml")),
+//!     &[],
+//! ).unwrap();
+//! let mut map = mlmap::setup::new_map(&cfg).unwrap();
+//! let scans = mlmap::dataset::open(&cfg).unwrap();
+//! for i in 0..scans.len() {
+//!     map.insert(&scans.scan(i).unwrap()).unwrap();
+//! }
+//! println!("{:?}", map.value_at([1.45, 1.45, 0.25]).unwrap());
+//! ```
+pub mod bench;
+pub mod config;
+pub mod dataset;
+pub mod eval;
+pub mod layers;
+pub mod progress;
+pub mod setup;
+pub mod summary;
+
+pub use mlmap_core as core;
+pub use mlmap_datasets as datasets;
+pub use mlmap_occupancy as occupancy;
+pub use mlmap_semantic as semantic;
