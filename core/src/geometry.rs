@@ -15,6 +15,14 @@ pub const KEY_OFFSET: i64 = 524_288;
 const KEY_BITS: u32 = 20;
 const KEY_MASK: u64 = (1 << KEY_BITS) - 1;
 
+/// `floor(x)` as an integer without a libm call (the x86-64 baseline has no
+/// rounding instruction). Saturates outside the `i64` range.
+#[inline(always)]
+pub fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t - (x < t as f64) as i64
+}
+
 /// Global integer cell coordinate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct CellIndex(pub [i32; 3]);
@@ -117,7 +125,7 @@ impl Geometry {
                 limit_m: limit,
             });
         }
-        let m = |v: f64| (v / self.resolution).floor() as i32;
+        let m = |v: f64| floor_i64(v / self.resolution) as i32;
         Ok(CellIndex([m(p[0]), m(p[1]), m(p[2])]))
     }
 

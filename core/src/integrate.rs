@@ -7,7 +7,7 @@
 
 use rayon::prelude::*;
 
-use crate::geometry::{BlockCoord, BlockKey, Geometry};
+use crate::geometry::{floor_i64, BlockCoord, BlockKey, Geometry};
 use crate::grid::LayerGrid;
 use crate::kernel::KernelTable;
 
@@ -48,24 +48,42 @@ const FACE_OFFSETS: [[i32; 3]; 7] = [
     [0, 0, 1],
 ];
 
+/// Points per parallel task when generating pairs.
+const CHUNK: usize = 2048;
+/// Slack (in cells) on analytically computed cell ranges; the `k > 0` test decides.
+const RANGE_SLACK: f64 = 1e-4;
+/// Largest block edge in cells (block_depth ≤ 8).
+const MAX_N: usize = 128;
+/// Most blocks a point's support may span per axis; [`check_support`] enforces it.
+pub const MAX_BLOCKS_PER_AXIS: usize = 32;
+
+/// Whether a kernel of length scale `ell` fits the per-axis block budget of the sparse loops.
+pub fn check_support(geometry: &Geometry, ell: f64) -> bool {
+    2.0 * ell / geometry.block_size() + 3.0 <= MAX_BLOCKS_PER_AXIS as f64
+}
+
 struct Reach<'a> {
     geometry: &'a Geometry,
     table: &'a KernelTable,
-    ell: f64,
+    /// Support radius in cells.
+    radius_cells: f64,
+    inv_res: f64,
 }
 
 impl Reach<'_> {
-    /// Conservative lattice range of cells a point may reach on one axis.
-    fn cell_range(&self, v: f32) -> (i32, i32) {
-        let r = self.geometry.resolution();
-        let lo = ((v as f64 - self.ell) / r).floor() as i32 - 1;
-        let hi = ((v as f64 + self.ell) / r).floor() as i32 + 1;
-        (lo, hi)
+    /// Lattice range of cells whose centre may lie within the support, on one axis.
+    #[inline]
+    fn cell_range(&self, v: f32, radius_cells: f64) -> (i32, i32) {
+        let u = v as f64 * self.inv_res - 0.5;
+        let lo = floor_i64(u - radius_cells - RANGE_SLACK) + 1;
+        let hi = floor_i64(u + radius_cells + RANGE_SLACK);
+        (lo as i32, hi as i32)
     }
 
-    /// Smallest squared axis offset from `v` to a cell centre of the block range `[first, first+n)`.
+    /// Smallest squared axis offset from `v` to a cell centre in `[first, first+n)`.
+    #[inline]
     fn nearest_axis_sq(&self, v: f32, first: i32, n: i32) -> f32 {
-        let m = (v as f64 / self.geometry.resolution()).floor() as i32;
+        let m = floor_i64(v as f64 * self.inv_res) as i32;
         let mut best = f32::INFINITY;
         for c in [m - 1, m, m + 1] {
             let c = c.clamp(first, first + n - 1);
@@ -75,54 +93,63 @@ impl Reach<'_> {
         best
     }
 
-    fn exact_targets(&self, p: [f32; 3], out: &mut Vec<BlockKey>) {
+    /// Blocks with at least one cell centre where the point's kernel is positive.
+    fn exact_targets(&self, p: [f32; 3], emit: &mut impl FnMut(BlockKey)) {
         let g = self.geometry;
         let n = g.cells_per_axis();
-        let mut lo = [0i32; 3];
-        let mut hi = [0i32; 3];
+        let mut first = [0i32; 3];
+        let mut count = [0usize; 3];
+        let mut near = [[0f32; MAX_BLOCKS_PER_AXIS]; 3];
         for a in 0..3 {
-            let (cl, ch) = self.cell_range(p[a]);
-            lo[a] = (cl + n / 2).div_euclid(n);
-            hi[a] = (ch + n / 2).div_euclid(n);
+            let (cl, ch) = self.cell_range(p[a], self.radius_cells);
+            let bl = (cl + n / 2).div_euclid(n);
+            let bh = (ch + n / 2).div_euclid(n);
+            first[a] = bl;
+            count[a] = (bh - bl + 1).clamp(0, MAX_BLOCKS_PER_AXIS as i32) as usize;
+            for j in 0..count[a] {
+                near[a][j] = self.nearest_axis_sq(p[a], (bl + j as i32) * n - n / 2, n);
+            }
         }
-        for bz in lo[2]..=hi[2] {
-            for by in lo[1]..=hi[1] {
-                for bx in lo[0]..=hi[0] {
-                    let b = BlockCoord([bx, by, bz]);
-                    let f = g.first_cell(b);
-                    let dx = self.nearest_axis_sq(p[0], f[0], n);
-                    let dy = self.nearest_axis_sq(p[1], f[1], n);
-                    let dz = self.nearest_axis_sq(p[2], f[2], n);
-                    // The same test the fold applies to that nearest cell: some cell gets k > 0.
-                    if self.table.at_sq((dz + dy) + dx) > 0.0 {
-                        out.push(b.key());
+        for z in 0..count[2] {
+            for y in 0..count[1] {
+                let zy = near[2][z] + near[1][y];
+                for x in 0..count[0] {
+                    if self.table.at_sq(zy + near[0][x]) > 0.0 {
+                        let b = BlockCoord([
+                            first[0] + x as i32,
+                            first[1] + y as i32,
+                            first[2] + z as i32,
+                        ]);
+                        emit(b.key());
                     }
                 }
             }
         }
     }
 
-    fn la3dm_targets(&self, p: [f32; 3], out: &mut Vec<BlockKey>) {
+    fn la3dm_targets(&self, p: [f32; 3], emit: &mut impl FnMut(BlockKey)) {
         let base = self.geometry.la3dm_block_of(p);
         let s = self.geometry.block_size() as f32;
         // Closed boxes: a point exactly on a face also belongs to the neighbour.
-        let mut choices: [Vec<i32>; 3] = Default::default();
+        let mut choices = [[0i32; 3]; 3];
+        let mut count = [1usize; 3];
         for a in 0..3 {
             let c = base.0[a] as f32 * s;
-            choices[a].push(0);
             if p[a] == c - s / 2.0 {
-                choices[a].push(-1);
+                choices[a][count[a]] = -1;
+                count[a] += 1;
             }
             if p[a] == c + s / 2.0 {
-                choices[a].push(1);
+                choices[a][count[a]] = 1;
+                count[a] += 1;
             }
         }
-        for &dz in &choices[2] {
-            for &dy in &choices[1] {
-                for &dx in &choices[0] {
+        for &dz in &choices[2][..count[2]] {
+            for &dy in &choices[1][..count[1]] {
+                for &dx in &choices[0][..count[0]] {
                     let member = base.offset([dx, dy, dz]);
                     for o in FACE_OFFSETS {
-                        out.push(member.offset(o).key());
+                        emit(member.offset(o).key());
                     }
                 }
             }
@@ -148,59 +175,82 @@ where
     if positions.is_empty() {
         return IntegrateReport::default();
     }
+    let inv_res = 1.0 / geometry.resolution();
     let reach = Reach {
         geometry,
         table,
-        ell: (table.support_sq() as f64).sqrt(),
+        radius_cells: (table.support_sq() as f64).sqrt() * inv_res,
+        inv_res,
     };
 
-    // 1. (target block, point) pairs.
+    // 1. (target block, point) pairs, in point order.
     let pairs: Vec<(BlockKey, u32)> = positions
-        .par_iter()
+        .par_chunks(CHUNK)
         .enumerate()
-        .flat_map_iter(|(i, &p)| {
-            let mut t = Vec::with_capacity(8);
-            match support {
-                Support::Exact => reach.exact_targets(p, &mut t),
-                Support::La3dm => reach.la3dm_targets(p, &mut t),
+        .map(|(c, chunk)| {
+            let mut out = Vec::with_capacity(chunk.len() * 8);
+            for (j, &p) in chunk.iter().enumerate() {
+                let i = (c * CHUNK + j) as u32;
+                let mut emit = |k| out.push((k, i));
+                match support {
+                    Support::Exact => reach.exact_targets(p, &mut emit),
+                    Support::La3dm => reach.la3dm_targets(p, &mut emit),
+                }
             }
-            t.into_iter().map(move |k| (k, i as u32))
+            out
         })
-        .collect();
+        .collect::<Vec<_>>()
+        .concat();
 
-    // 2. Blocks: allocate the missing ones in key order (deterministic slots).
+    // 2. Slots; missing blocks are allocated in key order, so slots are deterministic.
     let before = grid.len();
-    let mut missing: Vec<BlockKey> = pairs
+    let mut slots: Vec<u32> = pairs
         .par_iter()
-        .filter(|(k, _)| !grid.contains(*k))
-        .map(|(k, _)| *k)
+        .map(|(k, _)| grid.slot(*k).unwrap_or(u32::MAX))
+        .collect();
+    let mut missing: Vec<BlockKey> = pairs
+        .iter()
+        .zip(&slots)
+        .filter(|(_, &s)| s == u32::MAX)
+        .map(|((k, _), _)| *k)
         .collect();
     missing.par_sort_unstable();
     missing.dedup();
-    for k in &missing {
-        grid.slot_or_insert(*k);
-    }
-    let mut packed: Vec<u64> = {
-        let g = &*grid;
-        pairs
-            .par_iter()
-            .map(|&(k, i)| (slot_of(g, k) as u64) << 32 | i as u64)
-            .collect()
-    };
-    drop(pairs);
-    packed.par_sort_unstable();
-
-    // 3. Group by block and fold each block on its own task.
-    let mut group_slots = Vec::new();
-    let mut group_starts = Vec::new();
-    for (i, &v) in packed.iter().enumerate() {
-        let s = (v >> 32) as u32;
-        if group_slots.last() != Some(&s) {
-            group_slots.push(s);
-            group_starts.push(i);
+    if !missing.is_empty() {
+        for k in &missing {
+            grid.slot_or_insert(*k);
         }
+        let g = &*grid;
+        slots
+            .par_iter_mut()
+            .zip(&pairs)
+            .filter(|(s, _)| **s == u32::MAX)
+            .for_each(|(s, (k, _))| {
+                *s = g.slot(*k).expect("allocated above");
+            });
     }
-    group_starts.push(packed.len());
+
+    // 3. Counting sort by slot; stable, so each block sees its points in index order.
+    let blocks = grid.len();
+    let mut start = vec![0u32; blocks + 1];
+    for &s in &slots {
+        start[s as usize + 1] += 1;
+    }
+    for i in 0..blocks {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut order = vec![0u32; pairs.len()];
+    for (&s, &(_, i)) in slots.iter().zip(&pairs) {
+        order[fill[s as usize] as usize] = i;
+        fill[s as usize] += 1;
+    }
+    drop(fill);
+    let group_slots: Vec<u32> = (0..blocks as u32)
+        .filter(|&s| start[s as usize + 1] > start[s as usize])
+        .collect();
+
+    // 4. Fold each block on its own task.
     let coords: Vec<BlockCoord> = group_slots
         .iter()
         .map(|&s| grid.key_of_slot(s).coord())
@@ -208,11 +258,10 @@ where
     let channels = grid.channels();
     let views = grid.slots_mut(&group_slots);
     let work: Vec<(usize, &mut [f32])> = views.into_iter().enumerate().collect();
-    work.into_par_iter().for_each(|(g, data)| {
-        let points = &packed[group_starts[g]..group_starts[g + 1]];
+    work.into_par_iter().with_min_len(8).for_each(|(g, data)| {
+        let s = group_slots[g] as usize;
+        let points = &order[start[s] as usize..start[s + 1] as usize];
         fold_block(
-            geometry,
-            table,
             &reach,
             coords[g],
             channels,
@@ -224,70 +273,62 @@ where
     });
 
     IntegrateReport {
-        pairs: packed.len(),
+        pairs: pairs.len(),
         blocks_touched: group_slots.len(),
         blocks_created: grid.len() - before,
     }
 }
 
-fn slot_of(grid: &LayerGrid, key: BlockKey) -> u32 {
-    // Every key was inserted in step 2.
-    grid.slot(key)
-        .expect("target block allocated before folding")
-}
-
-#[allow(clippy::too_many_arguments)]
 fn fold_block<F>(
-    geometry: &Geometry,
-    table: &KernelTable,
     reach: &Reach,
     block: BlockCoord,
     channels: usize,
     data: &mut [f32],
-    points: &[u64],
+    points: &[u32],
     positions: &[[f32; 3]],
     accumulate: &F,
 ) where
     F: Fn(&mut [f32], usize, f32),
 {
+    let geometry = reach.geometry;
+    let table = reach.table;
     let n = geometry.cells_per_axis();
-    let first = geometry.first_cell(block);
-    let centres: [Vec<f32>; 3] =
-        std::array::from_fn(|a| (0..n).map(|l| geometry.center_f32(first[a] + l)).collect());
-    let ell_sq = table.support_sq();
     let nu = n as usize;
-    for &packed in points {
-        let i = (packed & 0xFFFF_FFFF) as usize;
+    let first = geometry.first_cell(block);
+    let mut centres = [[0f32; MAX_N]; 3];
+    for a in 0..3 {
+        for l in 0..nu {
+            centres[a][l] = geometry.center_f32(first[a] + l as i32);
+        }
+    }
+    let ell_sq = table.support_sq();
+    let clamp =
+        |(lo, hi): (i32, i32), a: usize| ((lo - first[a]).max(0), (hi - first[a]).min(n - 1));
+    for &i in points {
+        let i = i as usize;
         let p = positions[i];
-        let mut lo = [0usize; 3];
-        let mut hi = [0usize; 3];
-        let mut empty = false;
-        for a in 0..3 {
-            let (cl, ch) = reach.cell_range(p[a]);
-            let l = (cl - first[a]).max(0);
-            let h = (ch - first[a]).min(n - 1);
-            empty |= l > h;
-            lo[a] = l as usize;
-            hi[a] = h.max(0) as usize;
-        }
-        if empty {
-            continue;
-        }
-        for lz in lo[2]..=hi[2] {
-            let dz = centres[2][lz] - p[2];
+        let (zl, zh) = clamp(reach.cell_range(p[2], reach.radius_cells), 2);
+        let (yl, yh) = clamp(reach.cell_range(p[1], reach.radius_cells), 1);
+        for lz in zl..=zh {
+            let dz = centres[2][lz as usize] - p[2];
             if dz * dz >= ell_sq {
                 continue;
             }
-            for ly in lo[1]..=hi[1] {
-                let dy = centres[1][ly] - p[1];
-                if dz * dz + dy * dy >= ell_sq {
+            for ly in yl..=yh {
+                let dy = centres[1][ly as usize] - p[1];
+                let zy = dz * dz + dy * dy;
+                if zy >= ell_sq {
                     continue;
                 }
-                for lx in lo[0]..=hi[0] {
-                    let dx = centres[0][lx] - p[0];
-                    let k = table.at_sq(dist_sq(dx, dy, dz));
+                // Only the x-run inside the sphere: no wasted distance tests.
+                let half = ((ell_sq - zy) as f64).sqrt() * reach.inv_res;
+                let (xl, xh) = clamp(reach.cell_range(p[0], half), 0);
+                let row = ly as usize * nu + lz as usize * nu * nu;
+                for lx in xl..=xh {
+                    let dx = centres[0][lx as usize] - p[0];
+                    let k = table.at_sq(zy + dx * dx);
                     if k > 0.0 {
-                        let cell = lx + ly * nu + lz * nu * nu;
+                        let cell = row + lx as usize;
                         accumulate(&mut data[cell * channels..(cell + 1) * channels], i, k);
                     }
                 }

@@ -70,6 +70,8 @@ const TABLE_INTERVALS: usize = 4096;
 /// the inner loop. The error against the formula is below 1e-6·sf2.
 #[derive(Clone, Debug)]
 pub struct KernelTable {
+    /// `Some` for the la3dm form, evaluated directly so zeros fall exactly where the original's do.
+    direct: Option<SparseKernel>,
     ell_sq: f32,
     scale: f32,
     values: Vec<f32>,
@@ -88,6 +90,7 @@ impl KernelTable {
             })
             .collect();
         KernelTable {
+            direct: (form == KernelForm::La3dm).then_some(*kernel),
             ell_sq: ell_sq as f32,
             scale: TABLE_INTERVALS as f32 / ell_sq as f32,
             values,
@@ -105,6 +108,9 @@ impl KernelTable {
     pub fn at_sq(&self, d2: f32) -> f32 {
         if !(d2 < self.ell_sq) {
             return 0.0;
+        }
+        if let Some(k) = &self.direct {
+            return k.value_la3dm(d2.sqrt());
         }
         let x = d2 * self.scale;
         let i = x as usize;

@@ -141,6 +141,16 @@ impl Map {
         scans: u64,
     ) -> Result<Self> {
         params.prepare.validate()?;
+        if !crate::integrate::check_support(&params.geometry, params.kernel.ell) {
+            return Err(MapError::param(
+                "ell",
+                format!(
+                    "{} m spans too many blocks of {} m; raise block_depth or lower ell",
+                    params.kernel.ell,
+                    params.geometry.block_size()
+                ),
+            ));
+        }
         if layers.is_empty() {
             return Err(MapError::param("layers", "a map needs at least one layer"));
         }

@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use rayon::prelude::*;
 
 use crate::error::{MapError, Result};
+use crate::geometry::floor_i64;
 
 const VOXEL_BITS: u32 = 21;
 const VOXEL_OFFSET: i64 = 1 << (VOXEL_BITS - 1);
@@ -38,13 +39,28 @@ pub struct Downsampled {
 fn voxel_key(p: [f32; 3], leaf: f64) -> Option<u64> {
     let mut key = 0u64;
     for v in p {
-        let i = (v as f64 / leaf).floor() as i64 + VOXEL_OFFSET;
+        let i = floor_i64(v as f64 / leaf) + VOXEL_OFFSET;
         if !(0..(1 << VOXEL_BITS)).contains(&i) {
             return None;
         }
         key = key << VOXEL_BITS | i as u64;
     }
     Some(key)
+}
+
+/// Majority label of a voxel without allocating for the usual small voxels.
+fn majority_of(labels: &[u32], members: &[u32]) -> u32 {
+    let mut small = [0u32; 32];
+    if members.len() <= small.len() {
+        let v = &mut small[..members.len()];
+        for (d, &m) in v.iter_mut().zip(members) {
+            *d = labels[m as usize];
+        }
+        majority(v)
+    } else {
+        let mut v: Vec<u32> = members.iter().map(|&m| labels[m as usize]).collect();
+        majority(&mut v)
+    }
 }
 
 fn majority(labels: &mut [u32]) -> u32 {
@@ -132,15 +148,10 @@ pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<Downsampled> {
             [(s[0] / k) as f32, (s[1] / k) as f32, (s[2] / k) as f32]
         })
         .collect();
-    let labels = cloud.labels.as_ref().map(|l| {
-        groups
-            .par_iter()
-            .map(|g| {
-                let mut v: Vec<u32> = g.iter().map(|&m| l[m as usize]).collect();
-                majority(&mut v)
-            })
-            .collect()
-    });
+    let labels = cloud
+        .labels
+        .as_ref()
+        .map(|l| groups.par_iter().map(|g| majority_of(l, g)).collect());
     let traversability = cloud
         .traversability
         .as_ref()
