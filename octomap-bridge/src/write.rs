@@ -1,0 +1,48 @@
+//! Saving trees as `.bt` and `.ot` files. liboctomap serialises into memory and Rust
+//! writes the file, so a failure is an `io::Error` naming the path.
+
+use std::fs;
+use std::path::Path;
+
+use crate::error::Error;
+use crate::ffi;
+use crate::kind::TreeKind;
+use crate::tree::{OcTree, Tree};
+
+impl OcTree {
+    /// Writes a `.bt` file (liboctomap's compact binary format): only whether each leaf
+    /// is free or occupied survives, not its log-odds. Unlike liboctomap's
+    /// `writeBinary`, this leaves the tree itself unchanged (it uses `writeBinaryConst`);
+    /// call [`to_max_likelihood`](Tree::to_max_likelihood) and [`prune`](Tree::prune)
+    /// first for the smallest file.
+    pub fn write_bt(&self, path: impl AsRef<Path>) -> Result<(), Error> {
+        let path = path.as_ref();
+        let bytes = ffi::serialize_binary(self.native())
+            .map_err(|exception| Error::octomap(describe("writing", path), exception))?;
+        write_file(path, bytes.as_bytes())
+    }
+}
+
+impl<K: TreeKind> Tree<K> {
+    /// Writes an `.ot` file (liboctomap's `AbstractOcTree::write`): every node's log-odds
+    /// (and colour), losslessly. Refreshes inner nodes first if leaves changed lazily,
+    /// which is why it needs `&mut self`.
+    pub fn write_ot(&mut self, path: impl AsRef<Path>) -> Result<(), Error> {
+        self.refresh_inner_nodes();
+        let path = path.as_ref();
+        let bytes = ffi::serialize_full(self.native())
+            .map_err(|exception| Error::octomap(describe("writing", path), exception))?;
+        write_file(path, bytes.as_bytes())
+    }
+}
+
+fn describe(action: &str, path: &Path) -> String {
+    format!("{action} {}", path.display())
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    fs::write(path, bytes).map_err(|source| Error::Write {
+        path: path.to_owned(),
+        source,
+    })
+}
