@@ -5,10 +5,7 @@ use std::process;
 const MINIMUM_OCTOMAP_VERSION: &str = "1.9";
 
 fn main() {
-    let octomap = match pkg_config::Config::new()
-        .atleast_version(MINIMUM_OCTOMAP_VERSION)
-        .probe("octomap")
-    {
+    let octomap = match pkg_config::Config::new().atleast_version(MINIMUM_OCTOMAP_VERSION).probe("octomap") {
         Ok(library) => library,
         Err(error) => {
             // A panic would bury this under a backtrace; a plain message tells the

@@ -31,16 +31,8 @@ pub struct BenchResult {
 pub fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .map(str::to_string)
-        })
-        .and_then(|l| {
-            l.split_whitespace()
-                .nth(1)
-                .and_then(|v| v.parse::<f64>().ok())
-        })
+        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).map(str::to_string))
+        .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse::<f64>().ok()))
         .map_or(0.0, |kb| kb / 1024.0)
 }
 
@@ -54,19 +46,11 @@ pub fn timing(ms: &[f64]) -> Timing {
     } else {
         (v[v.len() / 2 - 1] + v[v.len() / 2]) / 2.0
     };
-    Timing {
-        median,
-        min: v.first().copied().unwrap_or(0.0),
-        max: v.last().copied().unwrap_or(0.0),
-    }
+    Timing { median, min: v.first().copied().unwrap_or(0.0), max: v.last().copied().unwrap_or(0.0) }
 }
 
 /// Maps every scan, reading each just before its insertion (one scan in memory at a time).
-pub fn bench(
-    map: &mut Map,
-    source: &dyn ScanSource,
-    on_scan: impl Fn(usize),
-) -> Result<BenchResult> {
+pub fn bench(map: &mut Map, source: &dyn ScanSource, on_scan: impl Fn(usize)) -> Result<BenchResult> {
     let mut ms = Vec::with_capacity(source.len());
     for i in 0..source.len() {
         let scan = source.scan(i)?;

@@ -27,91 +27,40 @@ enum Ty {
 const KEYS: &[(&str, Ty, &str)] = &[
     // Map and kernel.
     ("resolution", Ty::Float, "cell edge (m)"),
-    (
-        "block_depth",
-        Ty::Int,
-        "octree depth of a block; a block has 2^(block_depth-1) cells per axis",
-    ),
+    ("block_depth", Ty::Int, "octree depth of a block; a block has 2^(block_depth-1) cells per axis"),
     ("sf2", Ty::Float, "kernel signal variance"),
     ("ell", Ty::Float, "kernel length scale (m)"),
-    (
-        "free_resolution",
-        Ty::Float,
-        "spacing of free-space samples along a beam (m)",
-    ),
-    (
-        "ds_resolution",
-        Ty::Float,
-        "voxel downsampling leaf (m); < 0 disables",
-    ),
-    (
-        "max_range",
-        Ty::Float,
-        "hits farther than this are dropped (m); < 0 disables",
-    ),
+    ("free_resolution", Ty::Float, "spacing of free-space samples along a beam (m)"),
+    ("ds_resolution", Ty::Float, "voxel downsampling leaf (m); < 0 disables"),
+    ("max_range", Ty::Float, "hits farther than this are dropped (m); < 0 disables"),
     ("compat", Ty::Str, "exact | la3dm"),
     ("seed", Ty::Int, "seed of sampled pseudo-measurements"),
-    (
-        "layers",
-        Ty::Any,
-        "the map's layers (mlmap extension); default: one semantic layer",
-    ),
+    ("layers", Ty::Any, "the map's layers (mlmap extension); default: one semantic layer"),
     // Semantic layer.
-    (
-        "num_class",
-        Ty::Int,
-        "number of classes including class 0 = free",
-    ),
+    ("num_class", Ty::Int, "number of classes including class 0 = free"),
     ("prior", Ty::Float, "Dirichlet prior of every class"),
+    ("traversability_from_labels", Ty::Bool, "derive per-point traversability from the labels"),
     // Beta layers.
     ("prior_A", Ty::Float, "Beta prior α"),
     ("prior_B", Ty::Float, "Beta prior β"),
     ("free_thresh", Ty::Float, "occupancy below this is FREE"),
-    (
-        "occupied_thresh",
-        Ty::Float,
-        "occupancy above this is OCCUPIED",
-    ),
-    (
-        "var_thresh",
-        Ty::Float,
-        "occupancy variance above this is UNKNOWN",
-    ),
+    ("occupied_thresh", Ty::Float, "occupancy above this is OCCUPIED"),
+    ("var_thresh", Ty::Float, "occupancy variance above this is UNKNOWN"),
     // Dataset.
     ("format", Ty::Str, "pcd | semantickitti | synthetic"),
-    (
-        "dir",
-        Ty::Str,
-        "data folder (relative paths: from the YAML file's folder)",
-    ),
+    ("dir", Ty::Str, "data folder (relative paths: from the YAML file's folder)"),
     ("prefix", Ty::Str, "PCD file prefix: <dir>/<prefix>_<i>.pcd"),
     ("scan_num", Ty::Int, "number of scans"),
     ("input_data_prefix", Ty::Str, "SemanticKITTI point folder"),
-    (
-        "input_label_prefix",
-        Ty::Str,
-        "SemanticKITTI input label folder",
-    ),
-    (
-        "gt_label_prefix",
-        Ty::Str,
-        "SemanticKITTI ground-truth label folder",
-    ),
+    ("input_label_prefix", Ty::Str, "SemanticKITTI input label folder"),
+    ("gt_label_prefix", Ty::Str, "SemanticKITTI ground-truth label folder"),
     ("lidar_pose_file", Ty::Str, "SemanticKITTI pose file"),
-    (
-        "label_set",
-        Ty::Str,
-        "label set file (config/labels/*.yaml) or a built-in name",
-    ),
+    ("label_set", Ty::Str, "label set file (config/labels/*.yaml) or a built-in name"),
     ("synthetic", Ty::Any, "synthetic world configuration"),
     // Read by the original nodes; accepted here, used by the ROS nodes or ignored offline.
     ("topic", Ty::Str, "marker topic (ROS)"),
     ("topic_free", Ty::Str, "free-cell marker topic (ROS)"),
-    (
-        "topic2",
-        Ty::Str,
-        "free-cell marker topic (ROS, static node)",
-    ),
+    ("topic2", Ty::Str, "free-cell marker topic (ROS, static node)"),
     ("static_frame", Ty::Str, "fixed frame for TF lookups (ROS)"),
     ("min_z", Ty::Float, "colour map lower bound (ROS markers)"),
     ("max_z", Ty::Float, "colour map upper bound (ROS markers)"),
@@ -119,21 +68,13 @@ const KEYS: &[(&str, Ty, &str)] = &[
     ("predict", Ty::Bool, "unused by the original"),
     ("query", Ty::Bool, "S-BKI: query scans for evaluation"),
     ("visualize", Ty::Bool, "S-BKI: publish markers"),
-    (
-        "evaluation_result_prefix",
-        Ty::Str,
-        "S-BKI evaluation output folder",
-    ),
+    ("evaluation_result_prefix", Ty::Str, "S-BKI evaluation output folder"),
     ("fx", Ty::Float, "camera intrinsics"),
     ("fy", Ty::Float, "camera intrinsics"),
     ("cx", Ty::Float, "camera intrinsics"),
     ("cy", Ty::Float, "camera intrinsics"),
     ("depth_scaling", Ty::Float, "depth image units per metre"),
-    (
-        "traversability_img_folder",
-        Ty::Str,
-        "traversability label folder",
-    ),
+    ("traversability_img_folder", Ty::Str, "traversability label folder"),
     ("semantic_img_folder", Ty::Str, "semantic label folder"),
 ];
 
@@ -167,24 +108,16 @@ enum Origin {
 impl RawConfig {
     /// Merges a YAML file into the configuration (its values win).
     pub fn load_file(&mut self, path: &Path) -> Result<()> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read config {}", path.display()))?;
-        let doc: Value = serde_yaml_ng::from_str(&text)
-            .map_err(|e| anyhow!("config {}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config {}", path.display()))?;
+        let doc: Value = serde_yaml_ng::from_str(&text).map_err(|e| anyhow!("config {}: {e}", path.display()))?;
         let map = match doc {
             Value::Mapping(m) => m,
             Value::Null => Mapping::new(),
-            _ => bail!(
-                "config {}: expected a mapping of parameter names to values",
-                path.display()
-            ),
+            _ => bail!("config {}: expected a mapping of parameter names to values", path.display()),
         };
         for (k, v) in map {
-            let key = k.as_str().ok_or_else(|| {
-                anyhow!("config {}: a key is not a string: {k:?}", path.display())
-            })?;
-            let ty = key_type(key)
-                .ok_or_else(|| anyhow!("config {}: unknown parameter `{key}`", path.display()))?;
+            let key = k.as_str().ok_or_else(|| anyhow!("config {}: a key is not a string: {k:?}", path.display()))?;
+            let ty = key_type(key).ok_or_else(|| anyhow!("config {}: unknown parameter `{key}`", path.display()))?;
             if !type_ok(ty, &v) {
                 self.warnings.push(format!(
                     "config {}: parameter `{key}` has a value of the wrong type ({}); using the default",
@@ -194,27 +127,22 @@ impl RawConfig {
                 self.values.remove(key);
                 continue;
             }
-            self.values
-                .insert(key.to_string(), (v, Origin::File(path.to_path_buf())));
+            self.values.insert(key.to_string(), (v, Origin::File(path.to_path_buf())));
         }
         Ok(())
     }
 
     /// Applies a `key=value` override; the value is parsed as a YAML scalar.
     pub fn set(&mut self, assignment: &str) -> Result<()> {
-        let (key, text) = assignment
-            .split_once('=')
-            .ok_or_else(|| anyhow!("--set {assignment}: expected KEY=VALUE"))?;
+        let (key, text) =
+            assignment.split_once('=').ok_or_else(|| anyhow!("--set {assignment}: expected KEY=VALUE"))?;
         let key = key.trim();
-        let ty = key_type(key)
-            .ok_or_else(|| anyhow!("--set {assignment}: unknown parameter `{key}`"))?;
-        let v: Value =
-            serde_yaml_ng::from_str(text).map_err(|e| anyhow!("--set {assignment}: {e}"))?;
+        let ty = key_type(key).ok_or_else(|| anyhow!("--set {assignment}: unknown parameter `{key}`"))?;
+        let v: Value = serde_yaml_ng::from_str(text).map_err(|e| anyhow!("--set {assignment}: {e}"))?;
         if !type_ok(ty, &v) {
             bail!("--set {assignment}: `{key}` expects a {ty:?} value");
         }
-        self.values
-            .insert(key.to_string(), (v, Origin::CommandLine));
+        self.values.insert(key.to_string(), (v, Origin::CommandLine));
         Ok(())
     }
 
@@ -252,9 +180,7 @@ impl RawConfig {
     pub fn structured<T: for<'de> Deserialize<'de>>(&self, key: &str) -> Result<Option<T>> {
         match self.get(key) {
             None => Ok(None),
-            Some(v) => serde_yaml_ng::from_value(v.clone())
-                .map(Some)
-                .map_err(|e| anyhow!("parameter `{key}`: {e}")),
+            Some(v) => serde_yaml_ng::from_value(v.clone()).map(Some).map_err(|e| anyhow!("parameter `{key}`: {e}")),
         }
     }
 
@@ -263,12 +189,7 @@ impl RawConfig {
         let m: serde_json::Map<String, serde_json::Value> = self
             .values
             .iter()
-            .map(|(k, (v, _))| {
-                (
-                    k.clone(),
-                    serde_json::to_value(v).unwrap_or(serde_json::Value::Null),
-                )
-            })
+            .map(|(k, (v, _))| (k.clone(), serde_json::to_value(v).unwrap_or(serde_json::Value::Null)))
             .collect();
         serde_json::Value::Object(m)
     }
@@ -317,20 +238,13 @@ mod tests {
         let m = write(d.path(), "m.yaml", "resolutoin: 0.1\n");
         let e = load(Some(&m), None, &[]).unwrap_err().to_string();
         assert!(e.contains("resolutoin") && e.contains("m.yaml"), "{e}");
-        assert!(load(None, None, &["nope=1".into()])
-            .unwrap_err()
-            .to_string()
-            .contains("nope"));
+        assert!(load(None, None, &["nope=1".into()]).unwrap_err().to_string().contains("nope"));
     }
 
     #[test]
     fn ill_typed_file_values_fall_back_with_a_warning_but_bad_sets_fail() {
         let d = tempfile::tempdir().unwrap();
-        let m = write(
-            d.path(),
-            "m.yaml",
-            "free_thresh: free_thresh\noccupied_thresh: 0.7\n",
-        );
+        let m = write(d.path(), "m.yaml", "free_thresh: free_thresh\noccupied_thresh: 0.7\n");
         let c = load(Some(&m), None, &[]).unwrap();
         assert!(!c.has("free_thresh"));
         assert!(c.warnings[0].contains("free_thresh"));

@@ -12,18 +12,9 @@ pub fn format(cfg: &RawConfig) -> Result<String> {
     if let Some(f) = cfg.get("format").and_then(|v| v.as_str()) {
         return Ok(f.to_string());
     }
-    let dir = cfg
-        .path("dir")
-        .ok_or_else(|| anyhow!("the dataset has no `format` and no `dir`"))?;
-    Ok(if dir
-        .join(cfg.str_or("input_data_prefix", "velodyne/"))
-        .is_dir()
-    {
-        "semantickitti"
-    } else {
-        "pcd"
-    }
-    .to_string())
+    let dir = cfg.path("dir").ok_or_else(|| anyhow!("the dataset has no `format` and no `dir`"))?;
+    Ok(if dir.join(cfg.str_or("input_data_prefix", "velodyne/")).is_dir() { "semantickitti" } else { "pcd" }
+        .to_string())
 }
 
 /// The configured label set: `label_set` (a built-in name or a file), else the format's own.
@@ -32,9 +23,7 @@ pub fn label_set(cfg: &RawConfig) -> Result<Option<LabelSet>> {
         Some("semantickitti") => Ok(Some(LabelSet::semantickitti())),
         Some(_) => {
             let p = cfg.path("label_set").expect("string value");
-            Ok(Some(
-                LabelSet::from_file(&p).with_context(|| format!("label set {}", p.display()))?,
-            ))
+            Ok(Some(LabelSet::from_file(&p).with_context(|| format!("label set {}", p.display()))?))
         }
         None if cfg.has("dir") && format(cfg).ok().as_deref() == Some("semantickitti") => {
             Ok(Some(LabelSet::semantickitti()))
@@ -43,14 +32,28 @@ pub fn label_set(cfg: &RawConfig) -> Result<Option<LabelSet>> {
     }
 }
 
+/// A label set by built-in name (`semantickitti`) or by file: a path relative to
+/// the working directory, or a file name under `config/labels/`.
+pub fn label_set_named(cfg: &RawConfig, name: &str) -> Result<LabelSet> {
+    if name == "semantickitti" {
+        return Ok(LabelSet::semantickitti());
+    }
+    let direct = PathBuf::from(name);
+    let in_repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/labels").join(format!("{name}.yaml"));
+    let from_cfg = cfg.path("label_set").filter(|p| p.ends_with(name));
+    let path = [Some(direct), from_cfg, Some(in_repo)].into_iter().flatten().find(|p| p.is_file());
+    let path = path.ok_or_else(|| {
+        anyhow!("label set `{name}` not found (a built-in name, a file, or config/labels/{name}.yaml)")
+    })?;
+    LabelSet::from_file(&path).with_context(|| format!("label set {}", path.display()))
+}
+
 fn folder(cfg: &RawConfig, key: &str, default: &str) -> String {
     cfg.str_or(key, default).trim_end_matches('/').to_string()
 }
 
 fn dir(cfg: &RawConfig) -> Result<PathBuf> {
-    let d = cfg
-        .path("dir")
-        .ok_or_else(|| anyhow!("the dataset needs `dir` (the data folder)"))?;
+    let d = cfg.path("dir").ok_or_else(|| anyhow!("the dataset needs `dir` (the data folder)"))?;
     if !d.is_dir() {
         bail!("dataset folder {} does not exist", d.display());
     }
@@ -70,19 +73,74 @@ fn scan_num(cfg: &RawConfig) -> Result<Option<usize>> {
     }
 }
 
+/// A source whose scans get a traversability channel from their labels:
+/// 1 for the label set's traversable classes, 0 for the others, none (NaN)
+/// for class 0 (unlabelled).
+struct TraversabilityFromLabels {
+    inner: Box<dyn ScanSource>,
+    set: LabelSet,
+}
+
+impl TraversabilityFromLabels {
+    fn derive(&self, labels: &[u32]) -> Vec<f32> {
+        labels
+            .iter()
+            .map(|&l| {
+                if l == 0 {
+                    f32::NAN
+                } else if self.set.is_traversable(l) {
+                    1.0
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+}
+
+impl ScanSource for TraversabilityFromLabels {
+    fn len(&self) -> usize {
+        self.inner.len()
+    }
+
+    fn scan(&self, i: usize) -> Result<mlmap_core::Scan, mlmap_datasets::DatasetError> {
+        let mut scan = self.inner.scan(i)?;
+        scan.traversability = scan.labels.as_deref().map(|l| self.derive(l));
+        Ok(scan)
+    }
+
+    fn ground_truth(&self, i: usize) -> Result<Option<Vec<u32>>, mlmap_datasets::DatasetError> {
+        self.inner.ground_truth(i)
+    }
+
+    fn describe(&self) -> String {
+        format!("{} (traversability from labels, {} classes)", self.inner.describe(), self.set.name)
+    }
+}
+
+/// Ground-truth traversability of a class under a label set: `Some(1/0)`, `None` for class 0.
+pub fn traversability_of_class(set: &LabelSet, class: u32) -> Option<u8> {
+    (class != 0).then(|| u8::from(set.is_traversable(class)))
+}
+
 /// Opens the configured scans.
 pub fn open(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
+    let source = open_plain(cfg)?;
+    if cfg.get("traversability_from_labels").and_then(|v| v.as_bool()) == Some(true) {
+        let set = label_set(cfg)?.ok_or_else(|| anyhow!("`traversability_from_labels` needs a `label_set`"))?;
+        return Ok(Box::new(TraversabilityFromLabels { inner: source, set }));
+    }
+    Ok(source)
+}
+
+fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
     let fmt = format(cfg)?;
     Ok(match fmt.as_str() {
         "pcd" => {
             let d = dir(cfg)?;
             let prefix = match cfg.get("prefix").and_then(|v| v.as_str()) {
                 Some(p) => p.to_string(),
-                None => d
-                    .file_name()
-                    .and_then(|n| n.to_str())
-                    .unwrap_or("")
-                    .to_string(),
+                None => d.file_name().and_then(|n| n.to_str()).unwrap_or("").to_string(),
             };
             match scan_num(cfg)? {
                 Some(n) => Box::new(PcdSequence::new(d, prefix, n)),

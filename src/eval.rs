@@ -19,10 +19,7 @@ pub struct Confusion {
 
 impl Confusion {
     pub fn new(k: usize) -> Self {
-        Confusion {
-            k,
-            counts: vec![0; k * k],
-        }
+        Confusion { k, counts: vec![0; k * k] }
     }
 
     pub fn add(&mut self, gt: u32, pred: u32) {
@@ -101,20 +98,10 @@ pub struct PointEvaluation {
 }
 
 /// Scores `layer` of `map` against the ground truth of every scan of `source`.
-pub fn eval_points(
-    map: &Map,
-    layer: &str,
-    source: &dyn ScanSource,
-    names: &[String],
-) -> Result<PointEvaluation> {
-    let (l, grid) = map
-        .layer(layer)
-        .ok_or_else(|| anyhow!("the map has no layer `{layer}`"))?;
+pub fn eval_points(map: &Map, layer: &str, source: &dyn ScanSource, names: &[String]) -> Result<PointEvaluation> {
+    let (l, grid) = map.layer(layer).ok_or_else(|| anyhow!("the map has no layer `{layer}`"))?;
     if l.kind() != "semantic" {
-        bail!(
-            "layer `{layer}` is a {} layer; point evaluation needs a semantic layer",
-            l.kind()
-        );
+        bail!("layer `{layer}` is a {} layer; point evaluation needs a semantic layer", l.kind());
     }
     let k = l.channels();
     let geo = map.geometry();
@@ -122,13 +109,8 @@ pub fn eval_points(
     let mut mapped = Confusion::new(k);
     for i in 0..source.len() {
         let scan = source.scan(i)?;
-        let gt = source
-            .ground_truth(i)?
-            .ok_or_else(|| anyhow!("scan {i} has no ground truth"))?;
-        let labels = scan
-            .labels
-            .as_ref()
-            .ok_or_else(|| anyhow!("scan {i} has no input labels"))?;
+        let gt = source.ground_truth(i)?.ok_or_else(|| anyhow!("scan {i} has no ground truth"))?;
+        let labels = scan.labels.as_ref().ok_or_else(|| anyhow!("scan {i} has no input labels"))?;
         let points = scan.map_points();
         let (ci, cm) = (0..points.len())
             .into_par_iter()
@@ -157,10 +139,7 @@ pub fn eval_points(
                     (ci, cm)
                 },
             )
-            .reduce(
-                || (Confusion::new(k), Confusion::new(k)),
-                |(a1, b1), (a2, b2)| (a1.merge(&a2), b1.merge(&b2)),
-            );
+            .reduce(|| (Confusion::new(k), Confusion::new(k)), |(a1, b1), (a2, b2)| (a1.merge(&a2), b1.merge(&b2)));
         input = input.merge(&ci);
         mapped = mapped.merge(&cm);
     }

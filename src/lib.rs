@@ -29,5 +29,7 @@ pub mod summary;
 
 pub use mlmap_core as core;
 pub use mlmap_datasets as datasets;
+pub use mlmap_gaussian as gaussian;
 pub use mlmap_occupancy as occupancy;
 pub use mlmap_semantic as semantic;
+pub use mlmap_traversability as traversability;

@@ -9,11 +9,7 @@ use mlmap::{bench, config, dataset, eval, progress, setup, summary};
 use serde_json::json;
 
 #[derive(Parser)]
-#[command(
-    name = "mlmap",
-    version,
-    about = "Multilayer Bayesian kernel inference mapping"
-)]
+#[command(name = "mlmap", version, about = "Multilayer Bayesian kernel inference mapping")]
 struct Cli {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, global = true)]
@@ -94,11 +90,7 @@ fn load_config(a: &ConfigArgs) -> Result<config::RawConfig> {
 fn parse_point(s: &str) -> Result<[f64; 3]> {
     let v: Vec<f64> = s
         .split(',')
-        .map(|t| {
-            t.trim()
-                .parse::<f64>()
-                .map_err(|_| anyhow!("--point {s}: `{t}` is not a number"))
-        })
+        .map(|t| t.trim().parse::<f64>().map_err(|_| anyhow!("--point {s}: `{t}` is not a number")))
         .collect::<Result<_>>()?;
     if v.len() != 3 {
         bail!("--point {s}: expected x,y,z");
@@ -120,14 +112,12 @@ fn run(cli: &Cli) -> Result<()> {
             let c = load_config(cfg)?;
             let source = dataset::open(&c)?;
             let mut map = setup::new_map(&c)?;
-            std::fs::create_dir_all(out)
-                .with_context(|| format!("cannot create {}", out.display()))?;
+            std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
             let t = Instant::now();
             let bar = progress::bar(source.len() as u64, "mapping");
             for i in 0..source.len() {
                 let scan = source.scan(i)?;
-                map.insert(&scan)
-                    .with_context(|| format!("scan {i} of {}", source.describe()))?;
+                map.insert(&scan).with_context(|| format!("scan {i} of {}", source.describe()))?;
                 bar.inc(1);
             }
             bar.finish_and_clear();
@@ -141,40 +131,24 @@ fn run(cli: &Cli) -> Result<()> {
             v["config"] = c.to_json();
             std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&v)?)
                 .with_context(|| format!("cannot write {}", out.join("summary.json").display()))?;
-            print(cli.json, &v, || {
-                format!(
-                    "{}map written to {} ({seconds:.2} s)\n",
-                    s.table(),
-                    path.display()
-                )
-            });
+            print(cli.json, &v, || format!("{}map written to {} ({seconds:.2} s)\n", s.table(), path.display()));
         }
         Command::Query { map, point } => {
             let p = parse_point(point)?;
             let m = setup::load_map(map)?;
             let values = m.value_at(p)?;
-            let obj: serde_json::Map<String, serde_json::Value> = values
-                .iter()
-                .map(|(n, v)| (n.clone(), serde_json::to_value(v).expect("json")))
-                .collect();
+            let obj: serde_json::Map<String, serde_json::Value> =
+                values.iter().map(|(n, v)| (n.clone(), serde_json::to_value(v).expect("json"))).collect();
             let v = json!({ "point": p, "layers": obj });
             print(cli.json, &v, || {
-                values
-                    .iter()
-                    .map(|(n, v)| format!("{n}: {}\n", serde_json::to_string(v).expect("json")))
-                    .collect()
+                values.iter().map(|(n, v)| format!("{n}: {}\n", serde_json::to_string(v).expect("json"))).collect()
             });
         }
-        Command::Eval {
-            what: EvalCommand::Points { map, cfg, layer },
-        } => {
+        Command::Eval { what: EvalCommand::Points { map, cfg, layer } } => {
             let c = load_config(cfg)?;
             let m = setup::load_map(map)?;
             let source = dataset::open(&c)?;
-            let names = m
-                .layer(layer)
-                .map(|(l, _)| l.class_names())
-                .unwrap_or_default();
+            let names = m.layer(layer).map(|(l, _)| l.class_names()).unwrap_or_default();
             let e = eval::eval_points(&m, layer, source.as_ref(), &names)?;
             let v = serde_json::to_value(&e)?;
             print(cli.json, &v, || {
@@ -233,10 +207,7 @@ fn run(cli: &Cli) -> Result<()> {
 fn main() {
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
-        if let Err(e) = rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build_global()
-        {
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global() {
             eprintln!("error: cannot start {n} threads: {e}");
             std::process::exit(1);
         }

@@ -10,15 +10,10 @@ use crate::layers;
 
 /// Map-wide parameters with the original names and code defaults.
 pub fn map_params(cfg: &RawConfig) -> Result<MapParams> {
-    let compat: Compat = cfg
-        .str_or("compat", "exact")
-        .parse()
-        .map_err(|e| anyhow::anyhow!("parameter `compat`: {e}"))?;
+    let compat: Compat =
+        cfg.str_or("compat", "exact").parse().map_err(|e| anyhow::anyhow!("parameter `compat`: {e}"))?;
     let block_depth = cfg.i64_or("block_depth", 4);
-    let geometry = Geometry::new(
-        cfg.f64_or("resolution", 0.1),
-        u32::try_from(block_depth).unwrap_or(0),
-    )?;
+    let geometry = Geometry::new(cfg.f64_or("resolution", 0.1), u32::try_from(block_depth).unwrap_or(0))?;
     let kernel = SparseKernel::new(cfg.f64_or("sf2", 1.0), cfg.f64_or("ell", 1.0))?;
     let prepare = PrepareParams {
         ds_resolution: cfg.f64_or("ds_resolution", 0.1),
@@ -27,12 +22,7 @@ pub fn map_params(cfg: &RawConfig) -> Result<MapParams> {
         compat,
     };
     prepare.validate()?;
-    Ok(MapParams {
-        geometry,
-        kernel,
-        prepare,
-        seed: cfg.i64_or("seed", 0) as u64,
-    })
+    Ok(MapParams { geometry, kernel, prepare, seed: cfg.i64_or("seed", 0) as u64 })
 }
 
 /// An empty map with the configured layers.
@@ -44,22 +34,11 @@ pub fn new_map(cfg: &RawConfig) -> Result<Map> {
 
 /// Loads a `.mlmap` file.
 pub fn load_map(path: &Path) -> Result<Map> {
-    let bytes =
-        std::fs::read(path).with_context(|| format!("cannot read map {}", path.display()))?;
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read map {}", path.display()))?;
     let file = mlmap_core::file::from_bytes(&bytes, path)?;
     let compat = file.header.params.compat();
-    let layers = file
-        .header
-        .layers
-        .iter()
-        .map(|h| layers::from_header(h, compat))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(Map::from_parts(
-        file.header.params,
-        layers,
-        file.grids,
-        file.header.scans,
-    )?)
+    let layers = file.header.layers.iter().map(|h| layers::from_header(h, compat)).collect::<Result<Vec<_>, _>>()?;
+    Ok(Map::from_parts(file.header.params, layers, file.grids, file.header.scans)?)
 }
 
 /// Saves a map atomically.

@@ -45,11 +45,7 @@ pub fn summarize(map: &Map, path: Option<&std::path::Path>) -> RunSummary {
         blocks: s.blocks,
         cells: s.cells,
         primary_layer: primary.name.clone(),
-        states: States {
-            occupied: get("occupied"),
-            free: get("free"),
-            unknown: get("unknown"),
-        },
+        states: States { occupied: get("occupied"), free: get("free"), unknown: get("unknown") },
         classes: primary.classes.clone(),
         memory_bytes: s.memory_bytes,
         bytes_per_cell: s.bytes_per_cell,

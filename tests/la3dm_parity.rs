@@ -17,18 +17,10 @@ fn toy_semantic_map_matches_the_original() {
     if shared_data("la3dm-sim/sim_unstructured_annotated").is_none() {
         return;
     }
-    let map = map_dataset(&config(
-        "semantic_bki.yaml",
-        "sim_unstructured_annotated.yaml",
-        &["compat=la3dm"],
-    ));
+    let map = map_dataset(&config("semantic_bki.yaml", "sim_unstructured_annotated.yaml", &["compat=la3dm"]));
     let s = mlmap::summary::summarize(&map, None);
     assert_eq!((s.blocks, s.cells), (3_374, 215_936));
-    assert!(
-        within(s.states.occupied as f64, 52_064.0, 0.005),
-        "occupied {}",
-        s.states.occupied
-    );
+    assert!(within(s.states.occupied as f64, 52_064.0, 0.005), "occupied {}", s.states.occupied);
     for (class, want) in [(1u32, 13_353.0), (2, 24_162.0), (3, 14_549.0)] {
         let got = s.classes[&class] as f64;
         assert!(within(got, want, 0.005), "class {class}: {got} vs {want}");
@@ -52,29 +44,16 @@ fn semantickitti_s_bki_map_matches_the_original() {
     if shared_data("semantickitti/sequences/08").is_none() {
         return;
     }
-    let map = map_dataset(&config(
-        "semantic_bki.yaml",
-        "semantickitti.yaml",
-        &["compat=la3dm"],
-    ));
+    let map = map_dataset(&config("semantic_bki.yaml", "semantickitti.yaml", &["compat=la3dm"]));
     let s = mlmap::summary::summarize(&map, None);
     assert_eq!((s.blocks, s.cells), (32_784, 2_098_176));
-    assert!(
-        within(s.states.occupied as f64, 193_305.0, 0.005),
-        "occupied {}",
-        s.states.occupied
-    );
+    assert!(within(s.states.occupied as f64, 193_305.0, 0.005), "occupied {}", s.states.occupied);
     assert_eq!(s.states.unknown, 0);
-    let want = [
-        0, 5026, 466, 52, 370, 653, 274, 3, 0, 15186, 1425, 15646, 5826, 16482, 3970, 51705, 20638,
-        49489, 4543, 1551,
-    ];
+    let want =
+        [0, 5026, 466, 52, 370, 653, 274, 3, 0, 15186, 1425, 15646, 5826, 16482, 3970, 51705, 20638, 49489, 4543, 1551];
     for (c, &w) in want.iter().enumerate().skip(1) {
         let got = s.classes.get(&(c as u32)).copied().unwrap_or(0) as f64;
-        assert!(
-            (got - w as f64).abs() <= (0.005 * w as f64).max(3.0),
-            "class {c}: {got} vs {w}"
-        );
+        assert!((got - w as f64).abs() <= (0.005 * w as f64).max(3.0), "class {c}: {got} vs {w}");
     }
     // Probe cells of reference-benchmarks.md §6: argmax and its probability.
     let probes = [
@@ -92,10 +71,6 @@ fn semantickitti_s_bki_map_matches_the_original() {
         let v = map.layer_value_at("semantic", p).unwrap().unwrap();
         assert_eq!(v.state, CellState::Occupied, "{p:?}");
         assert_eq!(v.class, Some(class), "{p:?}");
-        assert!(
-            (v.p.unwrap() as f64 - prob).abs() < 1e-3,
-            "{p:?}: {:?} vs {prob}",
-            v.p
-        );
+        assert!((v.p.unwrap() as f64 - prob).abs() < 1e-3, "{p:?}: {:?} vs {prob}", v.p);
     }
 }

@@ -25,11 +25,7 @@ fn prune_block(states: &[CellState]) -> Vec<(CellState, usize)> {
         let (gx, gy, gz) = ((g & 4) >> 2, (g & 2) >> 1, g & 1);
         let members: Vec<CellState> = (0..8)
             .map(|c| {
-                let (x, y, z) = (
-                    2 * gx + ((c & 4) >> 2),
-                    2 * gy + ((c & 2) >> 1),
-                    2 * gz + (c & 1),
-                );
+                let (x, y, z) = (2 * gx + ((c & 4) >> 2), 2 * gy + ((c & 2) >> 1), 2 * gz + (c & 1));
                 states[x + y * n + z * n * n]
             })
             .collect();
@@ -52,31 +48,16 @@ fn sim_structured_occupancy_matches_la3dm() {
     if shared_data("la3dm-sim/sim_structured").is_none() {
         return;
     }
-    let map = map_dataset(&config(
-        "la3dm_bgkoctomap.yaml",
-        "sim_structured.yaml",
-        &["compat=la3dm"],
-    ));
+    let map = map_dataset(&config("la3dm_bgkoctomap.yaml", "sim_structured.yaml", &["compat=la3dm"]));
     let s = mlmap::summary::summarize(&map, None);
-    assert!(
-        within(s.cells as f64, 250_048.0, 0.005),
-        "unpruned cells {}",
-        s.cells
-    );
-    assert!(
-        within(s.states.unknown as f64, 150_653.0, 0.02),
-        "unknown {}",
-        s.states.unknown
-    );
+    assert!(within(s.cells as f64, 250_048.0, 0.005), "unpruned cells {}", s.cells);
+    assert!(within(s.states.unknown as f64, 150_653.0, 0.02), "unknown {}", s.states.unknown);
 
     let (layer, grid) = map.layer("occupancy").unwrap();
     let mut by_state = std::collections::BTreeMap::new();
     let mut by_size = [0usize; 3];
     for (_, data) in grid.iter() {
-        let states: Vec<CellState> = data
-            .chunks_exact(2)
-            .map(|c| layer.value(Some(c)).state)
-            .collect();
+        let states: Vec<CellState> = data.chunks_exact(2).map(|c| layer.value(Some(c)).state).collect();
         for (st, size) in prune_block(&states) {
             *by_state.entry(format!("{st:?}")).or_insert(0usize) += 1;
             by_size[size] += 1;
@@ -84,16 +65,7 @@ fn sim_structured_occupancy_matches_la3dm() {
     }
     let leaves: usize = by_size.iter().sum();
     eprintln!("pruned: {leaves} leaves, by size {by_size:?}, by state {by_state:?}");
-    assert!(
-        within(leaves as f64, 200_292.0, 0.02),
-        "pruned leaves {leaves}"
-    );
-    assert!(
-        within(by_state["Occupied"] as f64, 19_160.0, 0.05),
-        "{by_state:?}"
-    );
-    assert!(
-        within(by_state["Free"] as f64, 30_479.0, 0.10),
-        "{by_state:?}"
-    );
+    assert!(within(leaves as f64, 200_292.0, 0.02), "pruned leaves {leaves}");
+    assert!(within(by_state["Occupied"] as f64, 19_160.0, 0.05), "{by_state:?}");
+    assert!(within(by_state["Free"] as f64, 30_479.0, 0.10), "{by_state:?}");
 }

@@ -41,17 +41,11 @@ pub struct LayerHeader {
 }
 
 fn file_err(path: &Path, reason: impl Into<String>) -> MapError {
-    MapError::File {
-        path: path.display().to_string(),
-        reason: reason.into(),
-    }
+    MapError::File { path: path.display().to_string(), reason: reason.into() }
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> MapError + '_ {
-    move |source| MapError::Io {
-        path: path.display().to_string(),
-        source,
-    }
+    move |source| MapError::Io { path: path.display().to_string(), source }
 }
 
 /// Serialises a map to bytes.
@@ -74,10 +68,7 @@ pub fn to_bytes(map: &Map) -> Vec<u8> {
             .collect(),
     };
     let json = serde_json::to_vec(&header).expect("header serialises");
-    let stats: usize = grids
-        .iter()
-        .map(|g| g.len() * (8 + g.cells_per_block() * g.channels() * 4))
-        .sum();
+    let stats: usize = grids.iter().map(|g| g.len() * (8 + g.cells_per_block() * g.channels() * 4)).sum();
     let mut out = Vec::with_capacity(8 + 4 + 8 + json.len() + stats + 4);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
@@ -106,10 +97,7 @@ pub fn save(map: &Map, path: &Path) -> Result<()> {
     let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io_err(path))?;
     tmp.write_all(&bytes).map_err(io_err(path))?;
     tmp.as_file().sync_all().map_err(io_err(path))?;
-    tmp.persist(path).map_err(|e| MapError::Io {
-        path: path.display().to_string(),
-        source: e.error,
-    })?;
+    tmp.persist(path).map_err(|e| MapError::Io { path: path.display().to_string(), source: e.error })?;
     if let Ok(d) = std::fs::File::open(dir) {
         let _ = d.sync_all(); // makes the rename durable where the filesystem supports it
     }
@@ -125,10 +113,7 @@ struct Reader<'a> {
 impl<'a> Reader<'a> {
     fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8]> {
         if self.bytes.len() - self.pos < n {
-            return Err(file_err(
-                self.path,
-                format!("truncated while reading {what}"),
-            ));
+            return Err(file_err(self.path, format!("truncated while reading {what}")));
         }
         let s = &self.bytes[self.pos..self.pos + n];
         self.pos += n;
@@ -145,41 +130,24 @@ pub struct MapFile {
 /// Parses and verifies map-file bytes.
 pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<MapFile> {
     if bytes.len() < MAGIC.len() + 4 + 8 + 4 {
-        return Err(file_err(
-            path,
-            format!("too short ({} bytes) to be a map file", bytes.len()),
-        ));
+        return Err(file_err(path, format!("too short ({} bytes) to be a map file", bytes.len())));
     }
     if &bytes[..8] != MAGIC {
         return Err(file_err(path, "not an mlmap file (bad magic)"));
     }
     let body = &bytes[..bytes.len() - 4];
     let stored = u32::from_le_bytes(bytes[bytes.len() - 4..].try_into().expect("4 bytes"));
-    let mut r = Reader {
-        bytes: body,
-        pos: 8,
-        path,
-    };
+    let mut r = Reader { bytes: body, pos: 8, path };
     let version = u32::from_le_bytes(r.take(4, "version")?.try_into().expect("4 bytes"));
     if version != VERSION {
-        return Err(file_err(
-            path,
-            format!("format version {version}; this mlmap reads version {VERSION}"),
-        ));
+        return Err(file_err(path, format!("format version {version}; this mlmap reads version {VERSION}")));
     }
-    let header_len =
-        u64::from_le_bytes(r.take(8, "header length")?.try_into().expect("8 bytes")) as usize;
+    let header_len = u64::from_le_bytes(r.take(8, "header length")?.try_into().expect("8 bytes")) as usize;
     if header_len > body.len() {
-        return Err(file_err(
-            path,
-            "truncated or corrupt: header length exceeds the file",
-        ));
+        return Err(file_err(path, "truncated or corrupt: header length exceeds the file"));
     }
     if crc32fast::hash(body) != stored {
-        return Err(file_err(
-            path,
-            "checksum mismatch: the file is truncated or corrupted",
-        ));
+        return Err(file_err(path, "checksum mismatch: the file is truncated or corrupted"));
     }
     let header: FileHeader = serde_json::from_slice(r.take(header_len, "header")?)
         .map_err(|e| file_err(path, format!("bad header: {e}")))?;
@@ -189,9 +157,7 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<MapFile> {
         let mut g = LayerGrid::new(l.channels, cells);
         let floats = cells * l.channels;
         for _ in 0..l.blocks {
-            let key = BlockKey(u64::from_le_bytes(
-                r.take(8, "block key")?.try_into().expect("8 bytes"),
-            ));
+            let key = BlockKey(u64::from_le_bytes(r.take(8, "block key")?.try_into().expect("8 bytes")));
             let raw = r.take(floats * 4, &format!("block of layer `{}`", l.name))?;
             let slot = g.slot_or_insert(key);
             for (d, c) in g.slot_data_mut(slot).iter_mut().zip(raw.chunks_exact(4)) {
@@ -201,10 +167,7 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<MapFile> {
         grids.push(g);
     }
     if r.pos != body.len() {
-        return Err(file_err(
-            path,
-            format!("{} unexpected trailing bytes", body.len() - r.pos),
-        ));
+        return Err(file_err(path, format!("{} unexpected trailing bytes", body.len() - r.pos)));
     }
     Ok(MapFile { header, grids })
 }
@@ -216,12 +179,7 @@ where
 {
     let bytes = std::fs::read(path).map_err(io_err(path))?;
     let file = from_bytes(&bytes, path)?;
-    let layers = file
-        .header
-        .layers
-        .iter()
-        .map(&make_layer)
-        .collect::<Result<Vec<_>>>()?;
+    let layers = file.header.layers.iter().map(&make_layer).collect::<Result<Vec<_>>>()?;
     for (l, h) in layers.iter().zip(&file.header.layers) {
         if l.channels() != h.channels {
             return Err(file_err(

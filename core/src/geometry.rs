@@ -49,11 +49,7 @@ impl BlockCoord {
 impl BlockKey {
     pub fn coord(self) -> BlockCoord {
         let f = |v: u64| ((v & KEY_MASK) as i64 - KEY_OFFSET) as i32;
-        BlockCoord([
-            f(self.0 >> (2 * KEY_BITS)),
-            f(self.0 >> KEY_BITS),
-            f(self.0),
-        ])
+        BlockCoord([f(self.0 >> (2 * KEY_BITS)), f(self.0 >> KEY_BITS), f(self.0)])
     }
 }
 
@@ -67,22 +63,13 @@ pub struct Geometry {
 impl Geometry {
     pub fn new(resolution: f64, block_depth: u32) -> Result<Self> {
         if !(resolution.is_finite() && resolution > 0.0) {
-            return Err(MapError::param(
-                "resolution",
-                format!("must be a positive number, got {resolution}"),
-            ));
+            return Err(MapError::param("resolution", format!("must be a positive number, got {resolution}")));
         }
         // bd = 1 would put block faces between cell centres; LA3DM needs S/2 to be a multiple of res.
         if !(2..=8).contains(&block_depth) {
-            return Err(MapError::param(
-                "block_depth",
-                format!("must be in 2..=8, got {block_depth}"),
-            ));
+            return Err(MapError::param("block_depth", format!("must be in 2..=8, got {block_depth}")));
         }
-        Ok(Geometry {
-            resolution,
-            block_depth,
-        })
+        Ok(Geometry { resolution, block_depth })
     }
 
     pub fn resolution(&self) -> f64 {
@@ -118,12 +105,7 @@ impl Geometry {
     pub fn cell_of(&self, p: [f64; 3]) -> Result<CellIndex> {
         let limit = self.limit_m();
         if p.iter().any(|v| !v.is_finite() || v.abs() >= limit) {
-            return Err(MapError::OutOfRange {
-                x: p[0],
-                y: p[1],
-                z: p[2],
-                limit_m: limit,
-            });
+            return Err(MapError::OutOfRange { x: p[0], y: p[1], z: p[2], limit_m: limit });
         }
         let m = |v: f64| floor_i64(v / self.resolution) as i32;
         Ok(CellIndex([m(p[0]), m(p[1]), m(p[2])]))
@@ -177,11 +159,7 @@ impl Geometry {
     pub fn cell_in_block(&self, b: BlockCoord, i: usize) -> CellIndex {
         let n = self.cells_per_axis() as usize;
         let f = self.first_cell(b);
-        CellIndex([
-            f[0] + (i % n) as i32,
-            f[1] + ((i / n) % n) as i32,
-            f[2] + (i / (n * n)) as i32,
-        ])
+        CellIndex([f[0] + (i % n) as i32, f[1] + ((i / n) % n) as i32, f[2] + (i / (n * n)) as i32])
     }
 
     /// Block centre `S·b`.
@@ -194,9 +172,7 @@ impl Geometry {
     /// `trunc(float(x / S) + 524288.5)` (the float quotient promoted to double).
     pub fn la3dm_block_of(&self, p: [f32; 3]) -> BlockCoord {
         let s = self.block_size() as f32;
-        let f = |v: f32| {
-            (((v / s) as f64 + 0.5 + KEY_OFFSET as f64).trunc() as i64 - KEY_OFFSET) as i32
-        };
+        let f = |v: f32| (((v / s) as f64 + 0.5 + KEY_OFFSET as f64).trunc() as i64 - KEY_OFFSET) as i32;
         BlockCoord([f(p[0]), f(p[1]), f(p[2])])
     }
 }
@@ -211,10 +187,7 @@ mod tests {
         let k = b.key();
         assert_eq!(k.coord(), b);
         assert_eq!(k.0, ((524_285u64) << 40) | (524_288u64 << 20) | 524_295);
-        assert_eq!(
-            BlockCoord([-524_288, 524_287, 0]).key().coord(),
-            BlockCoord([-524_288, 524_287, 0])
-        );
+        assert_eq!(BlockCoord([-524_288, 524_287, 0]).key().coord(), BlockCoord([-524_288, 524_287, 0]));
     }
 
     #[test]
@@ -222,10 +195,7 @@ mod tests {
         let g = Geometry::new(0.1, 3).unwrap();
         assert_eq!(g.cells_per_axis(), 4);
         assert!((g.block_size() - 0.4).abs() < 1e-12);
-        assert_eq!(
-            g.cell_of([0.0, 0.099, -0.001]).unwrap(),
-            CellIndex([0, 0, -1])
-        );
+        assert_eq!(g.cell_of([0.0, 0.099, -0.001]).unwrap(), CellIndex([0, 0, -1]));
         // Block 0 holds cells -2..2, i.e. [-0.2, 0.2).
         let (b, i) = g.locate(CellIndex([-2, 1, 0]));
         assert_eq!(b, BlockCoord([0, 0, 0]));
@@ -241,11 +211,7 @@ mod tests {
     #[test]
     fn la3dm_block_rule_agrees_with_the_lattice_away_from_faces() {
         let g = Geometry::new(0.1, 3).unwrap();
-        for p in [
-            [0.13f32, -0.45, 3.01],
-            [-7.77, 2.22, -0.01],
-            [100.3, -55.5, 0.7],
-        ] {
+        for p in [[0.13f32, -0.45, 3.01], [-7.77, 2.22, -0.01], [100.3, -55.5, 0.7]] {
             let c = g.cell_of_f32(p).unwrap();
             assert_eq!(g.la3dm_block_of(p), g.locate(c).0, "{p:?}");
         }

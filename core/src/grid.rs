@@ -19,13 +19,7 @@ pub struct LayerGrid {
 
 impl LayerGrid {
     pub fn new(channels: usize, cells_per_block: usize) -> Self {
-        LayerGrid {
-            channels,
-            cells_per_block,
-            index: FxHashMap::default(),
-            keys: Vec::new(),
-            data: Vec::new(),
-        }
+        LayerGrid { channels, cells_per_block, index: FxHashMap::default(), keys: Vec::new(), data: Vec::new() }
     }
 
     pub fn channels(&self) -> usize {
@@ -73,8 +67,7 @@ impl LayerGrid {
         let s = self.keys.len() as u32;
         self.index.insert(key, s);
         self.keys.push(key);
-        self.data
-            .push(vec![0.0; self.cells_per_block * self.channels].into_boxed_slice());
+        self.data.push(vec![0.0; self.cells_per_block * self.channels].into_boxed_slice());
         s
     }
 
@@ -106,10 +99,7 @@ impl LayerGrid {
 
     /// Blocks in insertion order.
     pub fn iter(&self) -> impl Iterator<Item = (BlockKey, &[f32])> {
-        self.keys
-            .iter()
-            .copied()
-            .zip(self.data.iter().map(|d| &**d))
+        self.keys.iter().copied().zip(self.data.iter().map(|d| &**d))
     }
 
     /// Block keys in ascending order (the canonical order of map files).
@@ -134,8 +124,7 @@ impl LayerGrid {
 
     /// Heap bytes held by the statistics and the index.
     pub fn memory_bytes(&self) -> usize {
-        let per_block =
-            self.cells_per_block * self.channels * 4 + std::mem::size_of::<Box<[f32]>>();
+        let per_block = self.cells_per_block * self.channels * 4 + std::mem::size_of::<Box<[f32]>>();
         let index = self.index.capacity() * (std::mem::size_of::<(BlockKey, u32)>() + 1);
         self.keys.capacity() * 8 + self.data.len() * per_block + index
     }

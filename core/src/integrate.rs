@@ -38,15 +38,7 @@ pub fn dist_sq(dx: f32, dy: f32, dz: f32) -> f32 {
     (dz * dz + dy * dy) + dx * dx
 }
 
-const FACE_OFFSETS: [[i32; 3]; 7] = [
-    [0, 0, 0],
-    [-1, 0, 0],
-    [1, 0, 0],
-    [0, -1, 0],
-    [0, 1, 0],
-    [0, 0, -1],
-    [0, 0, 1],
-];
+const FACE_OFFSETS: [[i32; 3]; 7] = [[0, 0, 0], [-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0], [0, 0, -1], [0, 0, 1]];
 
 /// Points per parallel task when generating pairs.
 const CHUNK: usize = 2048;
@@ -115,11 +107,7 @@ impl Reach<'_> {
                 let zy = near[2][z] + near[1][y];
                 for x in 0..count[0] {
                     if self.table.at_sq(zy + near[0][x]) > 0.0 {
-                        let b = BlockCoord([
-                            first[0] + x as i32,
-                            first[1] + y as i32,
-                            first[2] + z as i32,
-                        ]);
+                        let b = BlockCoord([first[0] + x as i32, first[1] + y as i32, first[2] + z as i32]);
                         emit(b.key());
                     }
                 }
@@ -176,12 +164,7 @@ where
         return IntegrateReport::default();
     }
     let inv_res = 1.0 / geometry.resolution();
-    let reach = Reach {
-        geometry,
-        table,
-        radius_cells: (table.support_sq() as f64).sqrt() * inv_res,
-        inv_res,
-    };
+    let reach = Reach { geometry, table, radius_cells: (table.support_sq() as f64).sqrt() * inv_res, inv_res };
 
     // 1. (target block, point) pairs, in point order.
     let pairs: Vec<(BlockKey, u32)> = positions
@@ -204,16 +187,9 @@ where
 
     // 2. Slots; missing blocks are allocated in key order, so slots are deterministic.
     let before = grid.len();
-    let mut slots: Vec<u32> = pairs
-        .par_iter()
-        .map(|(k, _)| grid.slot(*k).unwrap_or(u32::MAX))
-        .collect();
-    let mut missing: Vec<BlockKey> = pairs
-        .iter()
-        .zip(&slots)
-        .filter(|(_, &s)| s == u32::MAX)
-        .map(|((k, _), _)| *k)
-        .collect();
+    let mut slots: Vec<u32> = pairs.par_iter().map(|(k, _)| grid.slot(*k).unwrap_or(u32::MAX)).collect();
+    let mut missing: Vec<BlockKey> =
+        pairs.iter().zip(&slots).filter(|(_, &s)| s == u32::MAX).map(|((k, _), _)| *k).collect();
     missing.par_sort_unstable();
     missing.dedup();
     if !missing.is_empty() {
@@ -221,13 +197,9 @@ where
             grid.slot_or_insert(*k);
         }
         let g = &*grid;
-        slots
-            .par_iter_mut()
-            .zip(&pairs)
-            .filter(|(s, _)| **s == u32::MAX)
-            .for_each(|(s, (k, _))| {
-                *s = g.slot(*k).expect("allocated above");
-            });
+        slots.par_iter_mut().zip(&pairs).filter(|(s, _)| **s == u32::MAX).for_each(|(s, (k, _))| {
+            *s = g.slot(*k).expect("allocated above");
+        });
     }
 
     // 3. Counting sort by slot; stable, so each block sees its points in index order.
@@ -246,37 +218,20 @@ where
         fill[s as usize] += 1;
     }
     drop(fill);
-    let group_slots: Vec<u32> = (0..blocks as u32)
-        .filter(|&s| start[s as usize + 1] > start[s as usize])
-        .collect();
+    let group_slots: Vec<u32> = (0..blocks as u32).filter(|&s| start[s as usize + 1] > start[s as usize]).collect();
 
     // 4. Fold each block on its own task.
-    let coords: Vec<BlockCoord> = group_slots
-        .iter()
-        .map(|&s| grid.key_of_slot(s).coord())
-        .collect();
+    let coords: Vec<BlockCoord> = group_slots.iter().map(|&s| grid.key_of_slot(s).coord()).collect();
     let channels = grid.channels();
     let views = grid.slots_mut(&group_slots);
     let work: Vec<(usize, &mut [f32])> = views.into_iter().enumerate().collect();
     work.into_par_iter().with_min_len(8).for_each(|(g, data)| {
         let s = group_slots[g] as usize;
         let points = &order[start[s] as usize..start[s + 1] as usize];
-        fold_block(
-            &reach,
-            coords[g],
-            channels,
-            data,
-            points,
-            positions,
-            &accumulate,
-        );
+        fold_block(&reach, coords[g], channels, data, points, positions, &accumulate);
     });
 
-    IntegrateReport {
-        pairs: pairs.len(),
-        blocks_touched: group_slots.len(),
-        blocks_created: grid.len() - before,
-    }
+    IntegrateReport { pairs: pairs.len(), blocks_touched: group_slots.len(), blocks_created: grid.len() - before }
 }
 
 fn fold_block<F>(
@@ -302,8 +257,7 @@ fn fold_block<F>(
         }
     }
     let ell_sq = table.support_sq();
-    let clamp =
-        |(lo, hi): (i32, i32), a: usize| ((lo - first[a]).max(0), (hi - first[a]).min(n - 1));
+    let clamp = |(lo, hi): (i32, i32), a: usize| ((lo - first[a]).max(0), (hi - first[a]).min(n - 1));
     for &i in points {
         let i = i as usize;
         let p = positions[i];

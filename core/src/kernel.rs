@@ -17,16 +17,10 @@ pub struct SparseKernel {
 impl SparseKernel {
     pub fn new(sf2: f64, ell: f64) -> Result<Self> {
         if !(sf2.is_finite() && sf2 > 0.0) {
-            return Err(MapError::param(
-                "sf2",
-                format!("must be positive, got {sf2}"),
-            ));
+            return Err(MapError::param("sf2", format!("must be positive, got {sf2}")));
         }
         if !(ell.is_finite() && ell > 0.0) {
-            return Err(MapError::param(
-                "ell",
-                format!("must be positive, got {ell}"),
-            ));
+            return Err(MapError::param("ell", format!("must be positive, got {ell}")));
         }
         Ok(SparseKernel { sf2, ell })
     }
@@ -38,8 +32,7 @@ impl SparseKernel {
             return 0.0;
         }
         let t = 2.0 * std::f64::consts::PI * r;
-        (self.sf2 * ((2.0 + t.cos()) * (1.0 - r) / 3.0 + t.sin() / (2.0 * std::f64::consts::PI)))
-            .max(0.0)
+        (self.sf2 * ((2.0 + t.cos()) * (1.0 - r) / 3.0 + t.sin() / (2.0 * std::f64::consts::PI))).max(0.0)
     }
 
     /// The original's single-precision evaluation: π as 3.1415926, no `r < 1`
@@ -127,13 +120,7 @@ mod tests {
     #[test]
     fn reference_values_from_the_original() {
         let k = SparseKernel::new(1.0, 1.0).unwrap();
-        let cases = [
-            (0.0, 1.0),
-            (0.1, 0.9363),
-            (0.25, 0.6592),
-            (0.5, 0.1667),
-            (0.75, 0.00751),
-        ];
+        let cases = [(0.0, 1.0), (0.1, 0.9363), (0.25, 0.6592), (0.5, 0.1667), (0.75, 0.00751)];
         for (d, want) in cases {
             assert!((k.value(d) - want).abs() < 5e-5, "k({d}) = {}", k.value(d));
             assert!((k.value_la3dm(d as f32) as f64 - want).abs() < 5e-5);
@@ -172,10 +159,7 @@ mod tests {
                 let err = (t.at_sq((d * d) as f32) as f64 - k.value(d)).abs();
                 worst = worst.max(err);
             }
-            assert!(
-                worst < 1e-6 * sf2,
-                "sf2 {sf2} ell {ell}: worst error {worst}"
-            );
+            assert!(worst < 1e-6 * sf2, "sf2 {sf2} ell {ell}: worst error {worst}");
             assert_eq!(t.at_sq((ell * ell) as f32), 0.0);
             assert_eq!(t.at_sq(f32::NAN), 0.0);
         }

@@ -10,7 +10,7 @@ use crate::geometry::Geometry;
 use crate::grid::LayerGrid;
 use crate::integrate::IntegrateReport;
 use crate::kernel::KernelTable;
-use crate::prepare::PreparedScan;
+use crate::prepare::{PrepareParams, PreparedScan};
 
 /// Occupancy-style state of a cell. Layers without an occupancy notion
 /// report `Observed` for cells with evidence.
@@ -60,13 +60,7 @@ pub struct CellValue {
 
 impl CellValue {
     pub fn unknown() -> Self {
-        CellValue {
-            state: CellState::Unknown,
-            class: None,
-            probabilities: None,
-            p: None,
-            variance: None,
-        }
+        CellValue { state: CellState::Unknown, class: None, probabilities: None, p: None, variance: None }
     }
 }
 
@@ -92,6 +86,7 @@ pub struct UpdateContext<'a> {
     pub geometry: &'a Geometry,
     pub kernel: &'a KernelTable,
     pub compat: Compat,
+    pub prepare: &'a PrepareParams,
     pub seed: u64,
     /// Views of the layers named by [`Layer::reads`], in that order, already
     /// updated with this scan.
@@ -118,6 +113,10 @@ pub trait Layer: Send + Sync {
     fn posterior<'s>(&self, stats: &'s [f32]) -> Posterior<'s>;
     /// State, class, mean and variance of a cell (`None`: unallocated block).
     fn value(&self, stats: Option<&[f32]>) -> CellValue;
+    /// Just the state; layers override it when it is cheaper than [`Layer::value`].
+    fn state(&self, stats: Option<&[f32]>) -> CellState {
+        self.value(stats).state
+    }
     /// Parameters, to be saved with the map and given back to the plugin on load.
     fn params(&self) -> serde_json::Value;
     /// Class names (categorical layers).

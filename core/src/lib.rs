@@ -23,6 +23,7 @@ pub mod integrate;
 pub mod kernel;
 pub mod layer;
 pub mod map;
+pub mod normal;
 pub mod prepare;
 pub mod rng;
 pub mod scan;

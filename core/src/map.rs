@@ -92,10 +92,7 @@ fn dependency_order(layers: &[Box<dyn Layer>]) -> Result<Vec<usize>> {
                 .iter()
                 .map(|r| {
                     names.iter().position(|n| n == r).ok_or_else(|| {
-                        MapError::layer(
-                            l.name(),
-                            format!("reads layer `{r}`, which the map does not have"),
-                        )
+                        MapError::layer(l.name(), format!("reads layer `{r}`, which the map does not have"))
                     })
                 })
                 .collect::<Result<Vec<_>>>()
@@ -112,9 +109,7 @@ fn dependency_order(layers: &[Box<dyn Layer>]) -> Result<Vec<usize>> {
                 order.push(i);
             }
             None => {
-                let stuck = (0..layers.len())
-                    .find(|&i| !placed[i])
-                    .map_or("", |i| names[i]);
+                let stuck = (0..layers.len()).find(|&i| !placed[i]).map_or("", |i| names[i]);
                 return Err(MapError::layer(stuck, "layers read each other in a cycle"));
             }
         }
@@ -126,10 +121,7 @@ impl Map {
     /// A new, empty map. Layers are reordered so every layer runs after those it reads.
     pub fn new(params: MapParams, layers: Vec<Box<dyn Layer>>) -> Result<Self> {
         let cells = params.geometry.cells_per_block();
-        let grids = layers
-            .iter()
-            .map(|l| LayerGrid::new(l.channels(), cells))
-            .collect();
+        let grids = layers.iter().map(|l| LayerGrid::new(l.channels(), cells)).collect();
         Self::from_parts(params, layers, grids, 0)
     }
 
@@ -155,20 +147,12 @@ impl Map {
             return Err(MapError::param("layers", "a map needs at least one layer"));
         }
         let order = dependency_order(&layers)?;
-        let mut slots: Vec<Option<(Box<dyn Layer>, LayerGrid)>> =
-            layers.into_iter().zip(grids).map(Some).collect();
-        let (layers, grids): (Vec<_>, Vec<_>) = order
-            .iter()
-            .map(|&i| slots[i].take().expect("each layer placed once"))
-            .unzip();
+        let mut slots: Vec<Option<(Box<dyn Layer>, LayerGrid)>> = layers.into_iter().zip(grids).map(Some).collect();
+        let (layers, grids): (Vec<_>, Vec<_>) =
+            order.iter().map(|&i| slots[i].take().expect("each layer placed once")).unzip();
         for (l, g) in layers.iter().zip(&grids) {
-            if g.channels() != l.channels()
-                || g.cells_per_block() != params.geometry.cells_per_block()
-            {
-                return Err(MapError::layer(
-                    l.name(),
-                    "stored statistics do not match the layer's shape",
-                ));
+            if g.channels() != l.channels() || g.cells_per_block() != params.geometry.cells_per_block() {
+                return Err(MapError::layer(l.name(), "stored statistics do not match the layer's shape"));
             }
         }
         let form = match params.compat() {
@@ -176,13 +160,7 @@ impl Map {
             Compat::La3dm => KernelForm::La3dm,
         };
         let table = KernelTable::new(&params.kernel, form);
-        Ok(Map {
-            params,
-            table,
-            layers,
-            grids,
-            scans,
-        })
+        Ok(Map { params, table, layers, grids, scans })
     }
 
     pub fn params(&self) -> &MapParams {
@@ -212,12 +190,7 @@ impl Map {
 
     /// Prepares a scan and folds it into every layer. On error the map is unchanged.
     pub fn insert(&mut self, scan: &Scan) -> Result<InsertReport> {
-        let prepared = prepare(
-            scan,
-            self.scans,
-            &self.params.prepare,
-            &self.params.geometry,
-        )?;
+        let prepared = prepare(scan, self.scans, &self.params.prepare, &self.params.geometry)?;
         self.insert_prepared(&prepared)
     }
 
@@ -241,15 +214,8 @@ impl Map {
                 .reads()
                 .iter()
                 .map(|r| {
-                    let j = self.layers[..i]
-                        .iter()
-                        .position(|l| l.name() == r)
-                        .expect("dependency order checked");
-                    LayerView {
-                        layer: &*self.layers[j],
-                        grid: &done[j],
-                        geometry: &self.params.geometry,
-                    }
+                    let j = self.layers[..i].iter().position(|l| l.name() == r).expect("dependency order checked");
+                    LayerView { layer: &*self.layers[j], grid: &done[j], geometry: &self.params.geometry }
                 })
                 .collect();
             let ctx = UpdateContext {
@@ -257,6 +223,7 @@ impl Map {
                 geometry: &self.params.geometry,
                 kernel: &self.table,
                 compat,
+                prepare: &self.params.prepare,
                 seed: self.params.seed,
                 inputs,
             };
@@ -275,30 +242,19 @@ impl Map {
 
     pub fn value_of_cell(&self, cell: CellIndex) -> Vec<(String, CellValue)> {
         let (block, local) = self.params.geometry.locate(cell);
-        self.layers()
-            .map(|(l, g)| (l.name().to_string(), l.value(g.cell(block.key(), local))))
-            .collect()
+        self.layers().map(|(l, g)| (l.name().to_string(), l.value(g.cell(block.key(), local)))).collect()
     }
 
     /// One layer's value at `p` (`None` if the layer does not exist).
     pub fn layer_value_at(&self, layer: &str, p: [f64; 3]) -> Result<Option<CellValue>> {
         let cell = self.params.geometry.cell_of(p)?;
         let (block, local) = self.params.geometry.locate(cell);
-        Ok(self
-            .layer(layer)
-            .map(|(l, g)| l.value(g.cell(block.key(), local))))
+        Ok(self.layer(layer).map(|(l, g)| l.value(g.cell(block.key(), local))))
     }
 
     /// Known cells of a layer whose centres lie in the box `[min, max]`.
-    pub fn cells_in_box(
-        &self,
-        layer: &str,
-        min: [f64; 3],
-        max: [f64; 3],
-    ) -> Result<Vec<(CellIndex, CellValue)>> {
-        let (l, g) = self
-            .layer(layer)
-            .ok_or_else(|| MapError::layer(layer, "no such layer"))?;
+    pub fn cells_in_box(&self, layer: &str, min: [f64; 3], max: [f64; 3]) -> Result<Vec<(CellIndex, CellValue)>> {
+        let (l, g) = self.layer(layer).ok_or_else(|| MapError::layer(layer, "no such layer"))?;
         let geo = &self.params.geometry;
         let lo = geo.cell_of(min)?;
         let hi = geo.cell_of(max)?;
@@ -331,22 +287,13 @@ impl Map {
         direction: [f64; 3],
         max_range: f64,
     ) -> Result<Option<(f64, CellIndex, CellValue)>> {
-        let (l, g) = self
-            .layer(layer)
-            .ok_or_else(|| MapError::layer(layer, "no such layer"))?;
+        let (l, g) = self.layer(layer).ok_or_else(|| MapError::layer(layer, "no such layer"))?;
         let geo = &self.params.geometry;
         let norm = direction.iter().map(|v| v * v).sum::<f64>().sqrt();
         if !(norm > 0.0 && norm.is_finite()) {
-            return Err(MapError::param(
-                "direction",
-                "must be a non-zero finite vector",
-            ));
+            return Err(MapError::param("direction", "must be a non-zero finite vector"));
         }
-        let d = [
-            direction[0] / norm,
-            direction[1] / norm,
-            direction[2] / norm,
-        ];
+        let d = [direction[0] / norm, direction[1] / norm, direction[2] / norm];
         let res = geo.resolution();
         let mut cell = geo.cell_of(origin)?;
         let mut t_max = [0.0f64; 3];
@@ -373,9 +320,7 @@ impl Map {
             if v.state == CellState::Occupied {
                 return Ok(Some((t, cell, v)));
             }
-            let a = (0..3)
-                .min_by(|&x, &y| t_max[x].total_cmp(&t_max[y]))
-                .expect("three axes");
+            let a = (0..3).min_by(|&x, &y| t_max[x].total_cmp(&t_max[y])).expect("three axes");
             t = t_max[a];
             t_max[a] += t_delta[a];
             cell.0[a] += step[a];
@@ -386,11 +331,7 @@ impl Map {
     /// Statistics of every layer.
     pub fn summary(&self) -> MapSummary {
         let n = self.params.geometry.cells_per_block();
-        let mut all: Vec<BlockKey> = self
-            .grids
-            .iter()
-            .flat_map(|g| g.iter().map(|(k, _)| k))
-            .collect();
+        let mut all: Vec<BlockKey> = self.grids.iter().flat_map(|g| g.iter().map(|(k, _)| k)).collect();
         all.par_sort_unstable();
         all.dedup();
         let layers: Vec<LayerSummary> = self
@@ -407,8 +348,7 @@ impl Map {
                         for cell in data.chunks_exact(c) {
                             let v = l.value(Some(cell));
                             let name = serde_json::to_value(v.state).expect("state serialises");
-                            *s.entry(name.as_str().unwrap_or("?").to_string())
-                                .or_default() += 1;
+                            *s.entry(name.as_str().unwrap_or("?").to_string()).or_default() += 1;
                             if v.state == CellState::Occupied {
                                 if let Some(cls) = v.class {
                                     *k.entry(cls).or_default() += 1;
@@ -447,11 +387,7 @@ impl Map {
             blocks: all.len(),
             cells,
             memory_bytes: memory,
-            bytes_per_cell: if cells > 0 {
-                memory as f64 / cells as f64
-            } else {
-                0.0
-            },
+            bytes_per_cell: if cells > 0 { memory as f64 / cells as f64 } else { 0.0 },
             layers,
         }
     }
@@ -460,16 +396,10 @@ impl Map {
     /// must have the same parameters and layers.
     pub fn merge(&mut self, other: &Map) -> Result<()> {
         if self.params != other.params {
-            return Err(MapError::param(
-                "map",
-                "maps with different parameters cannot be merged",
-            ));
+            return Err(MapError::param("map", "maps with different parameters cannot be merged"));
         }
         if self.layers.len() != other.layers.len() {
-            return Err(MapError::param(
-                "layers",
-                "maps with different layers cannot be merged",
-            ));
+            return Err(MapError::param("layers", "maps with different layers cannot be merged"));
         }
         for (a, b) in self.layers.iter().zip(&other.layers) {
             if a.name() != b.name() || a.kind() != b.kind() || a.params() != b.params() {

@@ -28,10 +28,7 @@ impl PrepareParams {
             return Err(MapError::param("ds_resolution", "is NaN"));
         }
         if !(self.free_resolution.is_finite() && self.free_resolution > 0.0) {
-            return Err(MapError::param(
-                "free_resolution",
-                format!("must be positive, got {}", self.free_resolution),
-            ));
+            return Err(MapError::param("free_resolution", format!("must be positive, got {}", self.free_resolution)));
         }
         if self.max_range.is_nan() {
             return Err(MapError::param("max_range", "is NaN"));
@@ -63,37 +60,20 @@ pub struct PreparedScan {
 impl PreparedScan {
     /// Indices of the hits within range.
     pub fn in_range_hits(&self) -> impl Iterator<Item = usize> + '_ {
-        self.in_range
-            .iter()
-            .enumerate()
-            .filter(|(_, &r)| r)
-            .map(|(i, _)| i)
+        self.in_range.iter().enumerate().filter(|(_, &r)| r).map(|(i, _)| i)
     }
 }
 
 fn channel_len_ok(name: &str, len: usize, points: usize, seq: u64) -> Result<()> {
     if len != points {
-        return Err(MapError::BadScan {
-            scan: seq,
-            reason: format!("{name} has {len} values for {points} points"),
-        });
+        return Err(MapError::BadScan { scan: seq, reason: format!("{name} has {len} values for {points} points") });
     }
     Ok(())
 }
 
-fn free_samples(
-    origin: [f32; 3],
-    hit: [f32; 3],
-    step: f64,
-    with_origin: bool,
-    out: &mut Vec<[f32; 3]>,
-) {
+fn free_samples(origin: [f32; 3], hit: [f32; 3], step: f64, with_origin: bool, out: &mut Vec<[f32; 3]>) {
     let o = [origin[0] as f64, origin[1] as f64, origin[2] as f64];
-    let d = [
-        hit[0] as f64 - o[0],
-        hit[1] as f64 - o[1],
-        hit[2] as f64 - o[2],
-    ];
+    let d = [hit[0] as f64 - o[0], hit[1] as f64 - o[1], hit[2] as f64 - o[2]];
     let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
     if with_origin {
         out.push(origin);
@@ -103,11 +83,7 @@ fn free_samples(
     }
     let at = |t: f64| {
         let s = t / len;
-        [
-            (o[0] + d[0] * s) as f32,
-            (o[1] + d[1] * s) as f32,
-            (o[2] + d[2] * s) as f32,
-        ]
+        [(o[0] + d[0] * s) as f32, (o[1] + d[1] * s) as f32, (o[2] + d[2] * s) as f32]
     };
     let mut t = step;
     while t < len {
@@ -121,12 +97,7 @@ fn free_samples(
 
 /// Prepares one scan. Fails, touching nothing, on mismatched channels or
 /// points outside the key range.
-pub fn prepare(
-    scan: &Scan,
-    sequence: u64,
-    params: &PrepareParams,
-    geometry: &Geometry,
-) -> Result<PreparedScan> {
+pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Geometry) -> Result<PreparedScan> {
     let n = scan.points.len();
     if let Some(l) = &scan.labels {
         channel_len_ok("labels", l.len(), n, sequence)?;
@@ -143,11 +114,7 @@ pub fn prepare(
             reason: format!("sensor origin {:?} is not finite", scan.origin),
         });
     }
-    let origin = [
-        scan.origin[0] as f32,
-        scan.origin[1] as f32,
-        scan.origin[2] as f32,
-    ];
+    let origin = [scan.origin[0] as f32, scan.origin[1] as f32, scan.origin[2] as f32];
     if !geometry.in_range(origin) {
         return Err(MapError::BadScan {
             scan: sequence,
@@ -156,9 +123,7 @@ pub fn prepare(
     }
 
     let world = scan.map_points();
-    let keep: Vec<usize> = (0..n)
-        .filter(|&i| world[i].iter().all(|v| v.is_finite()))
-        .collect();
+    let keep: Vec<usize> = (0..n).filter(|&i| world[i].iter().all(|v| v.is_finite())).collect();
     if let Some(&bad) = keep.iter().find(|&&i| !geometry.in_range(world[i])) {
         let p = world[bad];
         return Err(MapError::BadScan {
@@ -175,16 +140,9 @@ pub fn prepare(
     let pick_f = |v: &Vec<f32>| keep.iter().map(|&i| v[i]).collect::<Vec<f32>>();
     let raw = PointCloud {
         positions: keep.iter().map(|&i| world[i]).collect(),
-        labels: scan
-            .labels
-            .as_ref()
-            .map(|l| keep.iter().map(|&i| l[i]).collect()),
+        labels: scan.labels.as_ref().map(|l| keep.iter().map(|&i| l[i]).collect()),
         traversability: scan.traversability.as_ref().map(pick_f),
-        fields: scan
-            .fields
-            .iter()
-            .map(|(k, v)| (k.clone(), pick_f(v)))
-            .collect(),
+        fields: scan.fields.iter().map(|(k, v)| (k.clone(), pick_f(v))).collect(),
     };
     let down = downsample(&raw, params.ds_resolution)?;
     let hits = down.cloud;
@@ -194,9 +152,7 @@ pub fn prepare(
         .positions
         .iter()
         .map(|p| {
-            let d2: f64 = (0..3)
-                .map(|a| (p[a] as f64 - origin[a] as f64).powi(2))
-                .sum();
+            let d2: f64 = (0..3).map(|a| (p[a] as f64 - origin[a] as f64).powi(2)).sum();
             params.max_range <= 0.0 || d2 <= max_sq
         })
         .collect();
@@ -213,15 +169,8 @@ pub fn prepare(
             v
         })
         .collect();
-    let free = downsample(
-        &PointCloud {
-            positions: samples,
-            ..Default::default()
-        },
-        params.ds_resolution,
-    )?
-    .cloud
-    .positions;
+    let free =
+        downsample(&PointCloud { positions: samples, ..Default::default() }, params.ds_resolution)?.cloud.positions;
 
     Ok(PreparedScan {
         sequence,
@@ -240,12 +189,7 @@ mod tests {
     use super::*;
 
     fn params(compat: Compat) -> PrepareParams {
-        PrepareParams {
-            ds_resolution: -1.0,
-            free_resolution: 0.5,
-            max_range: 8.0,
-            compat,
-        }
+        PrepareParams { ds_resolution: -1.0, free_resolution: 0.5, max_range: 8.0, compat }
     }
 
     #[test]
@@ -265,10 +209,7 @@ mod tests {
     #[test]
     fn non_finite_points_are_dropped_and_far_hits_get_no_free_samples() {
         let g = Geometry::new(0.1, 3).unwrap();
-        let mut scan = Scan::in_map_frame(
-            vec![[1.0, 0.0, 0.0], [f32::NAN, 0.0, 0.0], [9.0, 0.0, 0.0]],
-            [0.0; 3],
-        );
+        let mut scan = Scan::in_map_frame(vec![[1.0, 0.0, 0.0], [f32::NAN, 0.0, 0.0], [9.0, 0.0, 0.0]], [0.0; 3]);
         scan.labels = Some(vec![1, 2, 3]);
         let p = prepare(&scan, 0, &params(Compat::Exact), &g).unwrap();
         assert_eq!(p.dropped_non_finite, 1);
@@ -284,10 +225,7 @@ mod tests {
         let g = Geometry::new(0.1, 3).unwrap();
         let mut scan = Scan::in_map_frame(vec![[1.0, 0.0, 0.0]], [0.0; 3]);
         scan.labels = Some(vec![1, 2]);
-        assert!(prepare(&scan, 3, &params(Compat::Exact), &g)
-            .unwrap_err()
-            .to_string()
-            .contains("scan 3"));
+        assert!(prepare(&scan, 3, &params(Compat::Exact), &g).unwrap_err().to_string().contains("scan 3"));
         let scan = Scan::in_map_frame(vec![[1.0e9, 0.0, 0.0]], [0.0; 3]);
         assert!(prepare(&scan, 0, &params(Compat::Exact), &g).is_err());
     }

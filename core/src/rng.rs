@@ -11,17 +11,14 @@ fn mix(mut z: u64) -> u64 {
 
 /// Stable 64-bit id of a name (FNV-1a), for per-layer streams.
 pub fn stream_id(name: &str) -> u64 {
-    name.bytes().fold(0xCBF2_9CE4_8422_2325u64, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01B3)
-    })
+    name.bytes().fold(0xCBF2_9CE4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01B3))
 }
 
 /// A uniform draw in `[0, 1)` for `(seed, stream, scan, index)`.
 #[inline]
 pub fn uniform(seed: u64, stream: u64, scan: u64, index: u64) -> f64 {
-    let h = mix(mix(mix(seed ^ 0x9E37_79B9_7F4A_7C15) ^ stream)
-        ^ scan.wrapping_mul(0xD6E8_FEB8_6659_FD93)
-        ^ mix(index));
+    let h =
+        mix(mix(mix(seed ^ 0x9E37_79B9_7F4A_7C15) ^ stream) ^ scan.wrapping_mul(0xD6E8_FEB8_6659_FD93) ^ mix(index));
     (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 

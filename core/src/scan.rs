@@ -28,21 +28,12 @@ pub struct Scan {
 impl Scan {
     /// A scan whose points are already in the map frame.
     pub fn in_map_frame(points: Vec<[f32; 3]>, origin: [f64; 3]) -> Self {
-        Scan {
-            points,
-            origin,
-            ..Default::default()
-        }
+        Scan { points, origin, ..Default::default() }
     }
 
     /// A scan in the sensor frame; the origin is the translation of `to_map`.
     pub fn in_sensor_frame(points: Vec<[f32; 3]>, to_map: Transform) -> Self {
-        Scan {
-            points,
-            origin: to_map.translation(),
-            to_map,
-            ..Default::default()
-        }
+        Scan { points, origin: to_map.translation(), to_map, ..Default::default() }
     }
 
     pub fn len(&self) -> usize {
@@ -58,9 +49,6 @@ impl Scan {
         if self.to_map.is_identity() {
             return self.points.clone();
         }
-        self.points
-            .iter()
-            .map(|&p| self.to_map.apply_f32(p))
-            .collect()
+        self.points.iter().map(|&p| self.to_map.apply_f32(p)).collect()
     }
 }

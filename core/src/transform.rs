@@ -19,23 +19,11 @@ impl Default for Transform {
 }
 
 impl Transform {
-    pub const IDENTITY: Transform = Transform {
-        m: [
-            [1.0, 0.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0, 0.0],
-            [0.0, 0.0, 1.0, 0.0],
-        ],
-    };
+    pub const IDENTITY: Transform = Transform { m: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]] };
 
     /// From 12 row-major values (the KITTI `poses.txt` / `calib.txt` layout).
     pub fn from_row_major(v: &[f64; 12]) -> Self {
-        Transform {
-            m: [
-                [v[0], v[1], v[2], v[3]],
-                [v[4], v[5], v[6], v[7]],
-                [v[8], v[9], v[10], v[11]],
-            ],
-        }
+        Transform { m: [[v[0], v[1], v[2], v[3]], [v[4], v[5], v[6], v[7]], [v[8], v[9], v[10], v[11]]] }
     }
 
     pub fn from_translation(t: [f64; 3]) -> Self {
@@ -52,24 +40,9 @@ impl Transform {
         let (x, y, z, w) = (q[0] / n, q[1] / n, q[2] / n, q[3] / n);
         Transform {
             m: [
-                [
-                    1.0 - 2.0 * (y * y + z * z),
-                    2.0 * (x * y - z * w),
-                    2.0 * (x * z + y * w),
-                    t[0],
-                ],
-                [
-                    2.0 * (x * y + z * w),
-                    1.0 - 2.0 * (x * x + z * z),
-                    2.0 * (y * z - x * w),
-                    t[1],
-                ],
-                [
-                    2.0 * (x * z - y * w),
-                    2.0 * (y * z + x * w),
-                    1.0 - 2.0 * (x * x + y * y),
-                    t[2],
-                ],
+                [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w), t[0]],
+                [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w), t[1]],
+                [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y), t[2]],
             ],
         }
     }

@@ -68,10 +68,7 @@ fn majority(labels: &mut [u32]) -> u32 {
     let (mut best, mut best_n) = (labels[0], 0usize);
     let mut i = 0;
     while i < labels.len() {
-        let j = labels[i..]
-            .iter()
-            .position(|&l| l != labels[i])
-            .map_or(labels.len(), |k| i + k);
+        let j = labels[i..].iter().position(|&l| l != labels[i]).map_or(labels.len(), |k| i + k);
         if j - i > best_n {
             best = labels[i];
             best_n = j - i;
@@ -104,10 +101,7 @@ fn mean_of_valid(values: &[f32], members: &[u32]) -> f32 {
 pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<Downsampled> {
     let n = cloud.len();
     if leaf <= 0.0 {
-        return Ok(Downsampled {
-            cloud: cloud.clone(),
-            voxel_of_point: (0..n as u32).collect(),
-        });
+        return Ok(Downsampled { cloud: cloud.clone(), voxel_of_point: (0..n as u32).collect() });
     }
     let mut order: Vec<(u64, u32)> = cloud
         .positions
@@ -148,23 +142,13 @@ pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<Downsampled> {
             [(s[0] / k) as f32, (s[1] / k) as f32, (s[2] / k) as f32]
         })
         .collect();
-    let labels = cloud
-        .labels
-        .as_ref()
-        .map(|l| groups.par_iter().map(|g| majority_of(l, g)).collect());
-    let traversability = cloud
-        .traversability
-        .as_ref()
-        .map(|t| groups.par_iter().map(|g| mean_of_valid(t, g)).collect());
+    let labels = cloud.labels.as_ref().map(|l| groups.par_iter().map(|g| majority_of(l, g)).collect());
+    let traversability =
+        cloud.traversability.as_ref().map(|t| groups.par_iter().map(|g| mean_of_valid(t, g)).collect());
     let fields = cloud
         .fields
         .iter()
-        .map(|(name, v)| {
-            (
-                name.clone(),
-                groups.par_iter().map(|g| mean_of_valid(v, g)).collect(),
-            )
-        })
+        .map(|(name, v)| (name.clone(), groups.par_iter().map(|g| mean_of_valid(v, g)).collect()))
         .collect();
 
     let mut voxel_of_point = vec![0u32; n];
@@ -173,15 +157,7 @@ pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<Downsampled> {
             voxel_of_point[m as usize] = v as u32;
         }
     }
-    Ok(Downsampled {
-        cloud: PointCloud {
-            positions,
-            labels,
-            traversability,
-            fields,
-        },
-        voxel_of_point,
-    })
+    Ok(Downsampled { cloud: PointCloud { positions, labels, traversability, fields }, voxel_of_point })
 }
 
 #[cfg(test)]
@@ -213,19 +189,13 @@ mod tests {
 
     #[test]
     fn negative_coordinates_floor_into_their_own_voxels() {
-        let cloud = PointCloud {
-            positions: vec![[-0.01, 0.0, 0.0], [0.01, 0.0, 0.0]],
-            ..Default::default()
-        };
+        let cloud = PointCloud { positions: vec![[-0.01, 0.0, 0.0], [0.01, 0.0, 0.0]], ..Default::default() };
         assert_eq!(downsample(&cloud, 0.1).unwrap().cloud.len(), 2);
     }
 
     #[test]
     fn non_positive_leaf_keeps_every_point() {
-        let cloud = PointCloud {
-            positions: vec![[0.0; 3], [0.0; 3]],
-            ..Default::default()
-        };
+        let cloud = PointCloud { positions: vec![[0.0; 3], [0.0; 3]], ..Default::default() };
         assert_eq!(downsample(&cloud, -1.0).unwrap().cloud.len(), 2);
     }
 }

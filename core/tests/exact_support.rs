@@ -3,18 +3,10 @@
 use std::collections::BTreeMap;
 
 use mlmap_core::integrate::dist_sq;
-use mlmap_core::{
-    integrate, BlockKey, CellIndex, Geometry, KernelForm, KernelTable, LayerGrid, SparseKernel,
-    Support,
-};
+use mlmap_core::{integrate, BlockKey, CellIndex, Geometry, KernelForm, KernelTable, LayerGrid, SparseKernel, Support};
 use proptest::prelude::*;
 
-fn brute_force(
-    g: &Geometry,
-    t: &KernelTable,
-    pts: &[[f32; 3]],
-    w: &[f32],
-) -> BTreeMap<(BlockKey, usize), [f32; 2]> {
+fn brute_force(g: &Geometry, t: &KernelTable, pts: &[[f32; 3]], w: &[f32]) -> BTreeMap<(BlockKey, usize), [f32; 2]> {
     let ell = (t.support_sq() as f64).sqrt();
     let mut lo = [i32::MAX; 3];
     let mut hi = [i32::MIN; 3];
@@ -100,19 +92,12 @@ fn thread_count_does_not_change_a_single_bit() {
     let pts: Vec<[f32; 3]> = (0..20_000)
         .map(|i| {
             let f = i as f32;
-            [
-                (f * 0.618_034).fract() * 8.0,
-                (f * 0.414_213).fract() * 8.0,
-                (f * 0.732_05).fract() * 2.0,
-            ]
+            [(f * 0.618_034).fract() * 8.0, (f * 0.414_213).fract() * 8.0, (f * 0.732_05).fract() * 2.0]
         })
         .collect();
     let w: Vec<f32> = (0..pts.len()).map(|i| (i % 7) as f32 / 7.0).collect();
     let run = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| sparse(&g, &t, &pts, &w).1)
     };
     let one = run(1);

@@ -29,14 +29,7 @@ pub struct LabelingConfig {
 }
 
 /// Names accepted by [`LabelingConfig::builtin`], one per shipped file.
-pub const BUILTIN_CONFIG_NAMES: [&str; 6] = [
-    "tartan_air",
-    "kitti",
-    "kitti_06",
-    "kitti_07",
-    "kitti_09",
-    "robot",
-];
+pub const BUILTIN_CONFIG_NAMES: [&str; 6] = ["tartan_air", "kitti", "kitti_06", "kitti_07", "kitti_09", "robot"];
 
 const BUILTIN_LIST: &str = "tartan_air, kitti, kitti_06, kitti_07, kitti_09, robot";
 
@@ -56,34 +49,24 @@ impl LabelingConfig {
     /// Parses and validates YAML text; `source` names it in errors (usually the file path).
     pub fn from_yaml_str(text: &str, source: impl AsRef<Path>) -> Result<Self> {
         let path = source.as_ref().to_path_buf();
-        let config: LabelingConfig =
-            serde_yaml_ng::from_str(text).map_err(|source| LabelingError::ConfigParse {
-                path: path.clone(),
-                source,
-            })?;
-        config
-            .validate()
-            .map_err(|e| LabelingError::ConfigInvalid {
-                path,
-                source: Box::new(e),
-            })?;
+        let config: LabelingConfig = serde_yaml_ng::from_str(text)
+            .map_err(|source| LabelingError::ConfigParse { path: path.clone(), source })?;
+        config.validate().map_err(|e| LabelingError::ConfigInvalid { path, source: Box::new(e) })?;
         Ok(config)
     }
 
     /// Reads, parses and validates a YAML file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| LabelingError::ConfigIo {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| LabelingError::ConfigIo { path: path.to_path_buf(), source })?;
         Self::from_yaml_str(&text, path)
     }
 
     /// One of the shipped configs by name (see [`BUILTIN_CONFIG_NAMES`]).
     pub fn builtin(name: &str) -> Result<Self> {
-        let text = builtin_text(name)
-            .ok_or_else(|| LabelingError::UnknownBuiltinConfig(name.to_string(), BUILTIN_LIST))?;
+        let text =
+            builtin_text(name).ok_or_else(|| LabelingError::UnknownBuiltinConfig(name.to_string(), BUILTIN_LIST))?;
         Self::from_yaml_str(text, PathBuf::from(format!("config/labeling/{name}.yaml")))
     }
 

@@ -12,11 +12,7 @@ pub struct SymmetricEigen3 {
 
 /// Decomposes the symmetric matrix `a` (only its upper triangle is read).
 pub fn symmetric_eigen3(a: [[f64; 3]; 3]) -> SymmetricEigen3 {
-    let mut m = [
-        [a[0][0], a[0][1], a[0][2]],
-        [a[0][1], a[1][1], a[1][2]],
-        [a[0][2], a[1][2], a[2][2]],
-    ];
+    let mut m = [[a[0][0], a[0][1], a[0][2]], [a[0][1], a[1][1], a[1][2]], [a[0][2], a[1][2], a[2][2]]];
     // Columns of v are the eigenvectors.
     let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     for _sweep in 0..32 {

@@ -82,11 +82,7 @@ impl ElevationMapParams {
 
     /// KITTI: 80 m × 80 m, 0.2 m cells, laser sensor model.
     pub fn kitti() -> Self {
-        ElevationMapParams {
-            resolution: 0.2,
-            sensor_processor: SensorModel::KITTI_LASER,
-            ..Self::tartan_air()
-        }
+        ElevationMapParams { resolution: 0.2, sensor_processor: SensorModel::KITTI_LASER, ..Self::tartan_air() }
     }
 
     pub fn validate(&self) -> Result<()> {
@@ -102,10 +98,7 @@ impl ElevationMapParams {
                 reason: "must be greater than min_variance",
             });
         }
-        require_positive(
-            "elevation_map.mahalanobis_distance_threshold",
-            self.mahalanobis_distance_threshold,
-        )?;
+        require_positive("elevation_map.mahalanobis_distance_threshold", self.mahalanobis_distance_threshold)?;
         require_non_negative("elevation_map.multi_height_noise", self.multi_height_noise)?;
         self.sensor_processor.validate()
     }
@@ -168,11 +161,7 @@ impl ElevationMap {
     /// An empty map centred on `center` (map-frame x, y).
     pub fn new(params: ElevationMapParams, center: [f64; 2]) -> Result<Self> {
         params.validate()?;
-        let geometry = GridGeometry::centered(
-            center,
-            [params.length_in_x, params.length_in_y],
-            params.resolution,
-        )?;
+        let geometry = GridGeometry::centered(center, [params.length_in_x, params.length_in_y], params.resolution)?;
         let n = geometry.len();
         Ok(ElevationMap {
             params,
@@ -200,9 +189,7 @@ impl ElevationMap {
     /// Height and variance of the cell containing `(x, y)`; `None` outside or never observed.
     pub fn cell(&self, x: f64, y: f64) -> Option<(f64, f64)> {
         let i = self.geometry.index_of(x, y)?;
-        self.elevation[i]
-            .is_finite()
-            .then(|| (self.elevation[i], self.variance[i]))
+        self.elevation[i].is_finite().then(|| (self.elevation[i], self.variance[i]))
     }
 
     /// Heights as an `f32` layer (NaN = unknown), the input of the filters.
@@ -240,9 +227,7 @@ impl ElevationMap {
         }
         let res = self.geometry.resolution();
         let [nx, ny] = self.geometry.size();
-        let shift = |axis: usize| {
-            ((moved.min_corner()[axis] - self.geometry.min_corner()[axis]) / res).round() as i64
-        };
+        let shift = |axis: usize| ((moved.min_corner()[axis] - self.geometry.min_corner()[axis]) / res).round() as i64;
         let (sx, sy) = (shift(0), shift(1));
         let n = self.geometry.len();
         let mut elevation = vec![f64::NAN; n];
@@ -281,19 +266,12 @@ impl ElevationMap {
     }
 
     /// Integrate map-frame points as one scan, without re-centring.
-    pub fn integrate_points(
-        &mut self,
-        points: &[[f32; 3]],
-        sensor_origin: [f64; 3],
-    ) -> IntegrationStats {
+    pub fn integrate_points(&mut self, points: &[[f32; 3]], sensor_origin: [f64; 3]) -> IntegrationStats {
         self.begin_scan();
         let mut stats = IntegrationStats::default();
         for p in points {
             let p = [p[0] as f64, p[1] as f64, p[2] as f64];
-            let variance = self
-                .params
-                .sensor_processor
-                .height_variance(p, sensor_origin);
+            let variance = self.params.sensor_processor.height_variance(p, sensor_origin);
             match self.add_measurement(p[0], p[1], p[2], variance) {
                 Ok(Some(update)) => stats.record(update),
                 Ok(None) => stats.outside_map += 1,
@@ -312,13 +290,7 @@ impl ElevationMap {
     ///
     /// Returns `Ok(None)` when `(x, y)` is outside the map and an error for a
     /// non-finite coordinate or a negative / NaN variance.
-    pub fn add_measurement(
-        &mut self,
-        x: f64,
-        y: f64,
-        z: f64,
-        variance: f64,
-    ) -> Result<Option<CellUpdate>> {
+    pub fn add_measurement(&mut self, x: f64, y: f64, z: f64, variance: f64) -> Result<Option<CellUpdate>> {
         if !(x.is_finite() && y.is_finite() && z.is_finite()) {
             return Err(LabelingError::InvalidParameter {
                 name: "measurement",

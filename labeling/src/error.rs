@@ -10,40 +10,23 @@ use std::path::PathBuf;
 pub enum LabelingError {
     /// A parameter is outside its valid range.
     #[error("invalid parameter `{name}` = {value}: {reason}")]
-    InvalidParameter {
-        name: &'static str,
-        value: String,
-        reason: &'static str,
-    },
+    InvalidParameter { name: &'static str, value: String, reason: &'static str },
 
     /// Two buffers that must agree in length do not.
     #[error("size mismatch for {what}: expected {expected}, got {actual}")]
-    SizeMismatch {
-        what: &'static str,
-        expected: usize,
-        actual: usize,
-    },
+    SizeMismatch { what: &'static str, expected: usize, actual: usize },
 
     /// A configuration file could not be read.
     #[error("cannot read config file {}: {source}", path.display())]
-    ConfigIo {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    ConfigIo { path: PathBuf, source: std::io::Error },
 
     /// A configuration file is not valid YAML for this crate (unknown key, wrong type, ...).
     #[error("config file {}: {source}", path.display())]
-    ConfigParse {
-        path: PathBuf,
-        source: serde_yaml_ng::Error,
-    },
+    ConfigParse { path: PathBuf, source: serde_yaml_ng::Error },
 
     /// A configuration file parsed but holds an invalid value.
     #[error("config file {}: {source}", path.display())]
-    ConfigInvalid {
-        path: PathBuf,
-        source: Box<LabelingError>,
-    },
+    ConfigInvalid { path: PathBuf, source: Box<LabelingError> },
 
     /// No built-in configuration of that name.
     #[error("no built-in labelling config named `{0}` (known: {1})")]
@@ -51,10 +34,7 @@ pub enum LabelingError {
 
     /// Writing an image failed.
     #[error("cannot write image {}: {source}", path.display())]
-    Image {
-        path: PathBuf,
-        source: image::ImageError,
-    },
+    Image { path: PathBuf, source: image::ImageError },
 }
 
 /// Result alias of this crate.
@@ -65,11 +45,7 @@ pub(crate) fn require_positive(name: &'static str, value: f64) -> Result<()> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(LabelingError::InvalidParameter {
-            name,
-            value: value.to_string(),
-            reason: "must be finite and > 0",
-        })
+        Err(LabelingError::InvalidParameter { name, value: value.to_string(), reason: "must be finite and > 0" })
     }
 }
 
@@ -78,11 +54,7 @@ pub(crate) fn require_non_negative(name: &'static str, value: f64) -> Result<()>
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(LabelingError::InvalidParameter {
-            name,
-            value: value.to_string(),
-            reason: "must be finite and >= 0",
-        })
+        Err(LabelingError::InvalidParameter { name, value: value.to_string(), reason: "must be finite and >= 0" })
     }
 }
 
@@ -91,10 +63,6 @@ pub(crate) fn require_len(what: &'static str, expected: usize, actual: usize) ->
     if expected == actual {
         Ok(())
     } else {
-        Err(LabelingError::SizeMismatch {
-            what,
-            expected,
-            actual,
-        })
+        Err(LabelingError::SizeMismatch { what, expected, actual })
     }
 }

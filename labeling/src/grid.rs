@@ -33,11 +33,7 @@ impl GridGeometry {
                 reason: "needs at least one cell along each axis",
             });
         }
-        Ok(GridGeometry {
-            min_corner,
-            resolution,
-            size,
-        })
+        Ok(GridGeometry { min_corner, resolution, size })
     }
 
     /// A grid of about `length` metres centred on `center`.
@@ -49,14 +45,10 @@ impl GridGeometry {
         require_positive("resolution", resolution)?;
         require_positive("length_in_x", length[0])?;
         require_positive("length_in_y", length[1])?;
-        let size = [
-            ((length[0] / resolution).round() as usize).max(1),
-            ((length[1] / resolution).round() as usize).max(1),
-        ];
-        let min_corner = [
-            snapped_corner(center[0], size[0], resolution),
-            snapped_corner(center[1], size[1], resolution),
-        ];
+        let size =
+            [((length[0] / resolution).round() as usize).max(1), ((length[1] / resolution).round() as usize).max(1)];
+        let min_corner =
+            [snapped_corner(center[0], size[0], resolution), snapped_corner(center[1], size[1], resolution)];
         Self::new(min_corner, resolution, size)
     }
 
@@ -148,10 +140,7 @@ pub struct GridLayer {
 impl GridLayer {
     /// A layer with every cell set to `value` (use `f32::NAN` for "all unknown").
     pub fn filled(geometry: GridGeometry, value: f32) -> Self {
-        GridLayer {
-            geometry,
-            values: vec![value; geometry.len()],
-        }
+        GridLayer { geometry, values: vec![value; geometry.len()] }
     }
 
     /// A layer from row-major values (`iy · size_x + ix`).

@@ -15,21 +15,12 @@ use crate::grid::GridLayer;
 pub const UNKNOWN_GREY: Rgb<u8> = Rgb([128, 128, 128]);
 
 /// Blue → cyan → green → yellow → red, evenly spaced.
-const ELEVATION_STOPS: [[f32; 3]; 5] = [
-    [0.0, 0.0, 255.0],
-    [0.0, 255.0, 255.0],
-    [0.0, 255.0, 0.0],
-    [255.0, 255.0, 0.0],
-    [255.0, 0.0, 0.0],
-];
+const ELEVATION_STOPS: [[f32; 3]; 5] =
+    [[0.0, 0.0, 255.0], [0.0, 255.0, 255.0], [0.0, 255.0, 0.0], [255.0, 255.0, 0.0], [255.0, 0.0, 0.0]];
 
 /// Colour of `t ∈ [0, 1]` on the elevation ramp (values outside are clamped).
 pub fn elevation_colour(t: f32) -> Rgb<u8> {
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
     let segments = (ELEVATION_STOPS.len() - 1) as f32;
     let position = t * segments;
     let k = (position.floor() as usize).min(ELEVATION_STOPS.len() - 2);
@@ -41,11 +32,7 @@ pub fn elevation_colour(t: f32) -> Rgb<u8> {
 /// Red (0, untraversable) → green (1, traversable).
 pub fn traversability_colour(score: f32) -> Rgb<u8> {
     let t = score.clamp(0.0, 1.0);
-    Rgb([
-        (255.0 * (1.0 - t)).round() as u8,
-        (255.0 * t).round() as u8,
-        0,
-    ])
+    Rgb([(255.0 * (1.0 - t)).round() as u8, (255.0 * t).round() as u8, 0])
 }
 
 /// Elevation picture; `range` = heights mapped to the ends of the ramp
@@ -63,11 +50,7 @@ pub fn traversability_image(traversability: &GridLayer) -> RgbImage {
 
 /// A label image (0/1/255) as an 8-bit grey PNG-ready image, values unchanged.
 pub fn label_image(width: u32, height: u32, labels: &[u8]) -> Result<GrayImage> {
-    require_len(
-        "label image pixels",
-        width as usize * height as usize,
-        labels.len(),
-    )?;
+    require_len("label image pixels", width as usize * height as usize, labels.len())?;
     GrayImage::from_raw(width, height, labels.to_vec()).ok_or(LabelingError::SizeMismatch {
         what: "label image pixels",
         expected: width as usize * height as usize,
@@ -77,17 +60,11 @@ pub fn label_image(width: u32, height: u32, labels: &[u8]) -> Result<GrayImage> 
 
 /// A label image coloured for viewing: green traversable, red untraversable, black unknown.
 pub fn label_overlay_image(width: u32, height: u32, labels: &[u8]) -> Result<RgbImage> {
-    require_len(
-        "label image pixels",
-        width as usize * height as usize,
-        labels.len(),
-    )?;
-    Ok(RgbImage::from_fn(width, height, |u, v| {
-        match labels[(v * width + u) as usize] {
-            1 => Rgb([0, 255, 0]),
-            0 => Rgb([255, 0, 0]),
-            _ => Rgb([0, 0, 0]),
-        }
+    require_len("label image pixels", width as usize * height as usize, labels.len())?;
+    Ok(RgbImage::from_fn(width, height, |u, v| match labels[(v * width + u) as usize] {
+        1 => Rgb([0, 255, 0]),
+        0 => Rgb([255, 0, 0]),
+        _ => Rgb([0, 0, 0]),
     }))
 }
 
@@ -101,10 +78,7 @@ where
     let path = path.as_ref();
     image
         .save_with_format(path, image::ImageFormat::Png)
-        .map_err(|source| LabelingError::Image {
-            path: path.to_path_buf(),
-            source,
-        })
+        .map_err(|source| LabelingError::Image { path: path.to_path_buf(), source })
 }
 
 fn known_range(layer: &GridLayer) -> (f32, f32) {
@@ -112,9 +86,7 @@ fn known_range(layer: &GridLayer) -> (f32, f32) {
         .values()
         .iter()
         .filter(|v| v.is_finite())
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
-        });
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
     if lo <= hi {
         (lo, hi)
     } else {

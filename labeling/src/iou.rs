@@ -25,11 +25,7 @@ impl TraversabilityIou {
 
     /// Adds one frame; the two images must have the same number of pixels.
     pub fn add_frame(&mut self, predicted: &[u8], ground_truth: &[u8]) -> Result<()> {
-        require_len(
-            "ground-truth label image",
-            predicted.len(),
-            ground_truth.len(),
-        )?;
+        require_len("ground-truth label image", predicted.len(), ground_truth.len())?;
         for (&p, &t) in predicted.iter().zip(ground_truth) {
             if p <= 1 && t <= 1 {
                 self.counts[t as usize][p as usize] += 1;
@@ -69,10 +65,7 @@ impl TraversabilityIou {
 
     /// Mean of the defined class IoUs.
     pub fn mean_iou(&self) -> Option<f64> {
-        let defined: Vec<f64> = [self.class_iou(0), self.class_iou(1)]
-            .into_iter()
-            .flatten()
-            .collect();
+        let defined: Vec<f64> = [self.class_iou(0), self.class_iou(1)].into_iter().flatten().collect();
         (!defined.is_empty()).then(|| defined.iter().sum::<f64>() / defined.len() as f64)
     }
 

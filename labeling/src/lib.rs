@@ -92,11 +92,9 @@ pub use filters::step::{step_heights, step_score, StepHeights, StepParams};
 pub use grid::{GridGeometry, GridLayer};
 pub use iou::TraversabilityIou;
 pub use projection::{
-    depth_from_u16, project_scores, project_traversability, CameraIntrinsics, DepthImage,
-    ProjectionOptions, TRAVERSABLE, UNKNOWN, UNTRAVERSABLE,
+    depth_from_u16, project_scores, project_traversability, CameraIntrinsics, DepthImage, ProjectionOptions,
+    TRAVERSABLE, UNKNOWN, UNTRAVERSABLE,
 };
 pub use semantic_filter::{and_with_semantic_traversability, semantic_traversability};
 pub use sensor_model::SensorModel;
-pub use traversability::{
-    compute_traversability, TraversabilityMap, TraversabilityParams, TraversabilityWeights,
-};
+pub use traversability::{compute_traversability, TraversabilityMap, TraversabilityParams, TraversabilityWeights};

@@ -13,11 +13,7 @@ pub struct CircleOffsets {
 
 impl CircleOffsets {
     pub fn new(radius: f64, resolution: f64) -> Self {
-        let radius = if radius.is_finite() {
-            radius.max(0.0)
-        } else {
-            0.0
-        };
+        let radius = if radius.is_finite() { radius.max(0.0) } else { 0.0 };
         // A tolerance of a millionth of a cell keeps cells exactly on the circle
         // (0.3 / 0.1 is 2.9999999999999996 in floating point).
         let cells = radius / resolution + 1e-6;

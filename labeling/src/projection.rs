@@ -42,23 +42,14 @@ pub struct CameraIntrinsics {
 
 impl CameraIntrinsics {
     /// KITTI odometry left colour camera (sequences 04–10), as hard-coded in the original.
-    pub const KITTI: CameraIntrinsics = CameraIntrinsics {
-        fx: 707.0912,
-        fy: 707.0912,
-        cx: 601.8873,
-        cy: 183.1104,
-    };
+    pub const KITTI: CameraIntrinsics = CameraIntrinsics { fx: 707.0912, fy: 707.0912, cx: 601.8873, cy: 183.1104 };
 
     pub fn validate(&self) -> Result<()> {
         require_positive("fx", self.fx)?;
         require_positive("fy", self.fy)?;
         for (name, c) in [("cx", self.cx), ("cy", self.cy)] {
             if !c.is_finite() {
-                return Err(LabelingError::InvalidParameter {
-                    name,
-                    value: c.to_string(),
-                    reason: "must be finite",
-                });
+                return Err(LabelingError::InvalidParameter { name, value: c.to_string(), reason: "must be finite" });
             }
         }
         Ok(())
@@ -76,11 +67,7 @@ pub struct DepthImage<'a> {
 impl<'a> DepthImage<'a> {
     pub fn new(width: usize, height: usize, metres: &'a [f32]) -> Result<Self> {
         require_len("depth image pixels", width * height, metres.len())?;
-        Ok(DepthImage {
-            width,
-            height,
-            metres,
-        })
+        Ok(DepthImage { width, height, metres })
     }
 
     pub fn width(&self) -> usize {
@@ -100,16 +87,7 @@ impl<'a> DepthImage<'a> {
 /// (1000 for millimetres); 0 and 65535 become 0 (invalid), as in the original.
 pub fn depth_from_u16(raw: &[u16], units_per_metre: f64) -> Result<Vec<f32>> {
     require_positive("units_per_metre", units_per_metre)?;
-    Ok(raw
-        .iter()
-        .map(|&r| {
-            if r == 0 || r == u16::MAX {
-                0.0
-            } else {
-                (r as f64 / units_per_metre) as f32
-            }
-        })
-        .collect())
+    Ok(raw.iter().map(|&r| if r == 0 || r == u16::MAX { 0.0 } else { (r as f64 / units_per_metre) as f32 }).collect())
 }
 
 /// Options of the projection (YAML section `projection`).
@@ -146,35 +124,28 @@ pub fn project_scores(
     let heights = map.elevation.values();
     let width = depth.width.max(1);
     let mut out = vec![f32::NAN; depth.metres.len()];
-    out.par_chunks_mut(width)
-        .zip(depth.metres.par_chunks(width))
-        .enumerate()
-        .for_each(|(v, (out_row, depth_row))| {
-            let y_factor = (v as f64 - intrinsics.cy) / intrinsics.fy;
-            for (u, (score, &d)) in out_row.iter_mut().zip(depth_row).enumerate() {
-                if !(d.is_finite() && d > 0.0) {
-                    continue;
-                }
-                let d = d as f64;
-                let camera_point = [
-                    (u as f64 - intrinsics.cx) / intrinsics.fx * d,
-                    y_factor * d,
-                    d,
-                ];
-                let p = camera_to_map.apply(camera_point);
-                let Some(i) = geometry.index_of(p[0], p[1]) else {
-                    continue;
-                };
-                if let Some(tolerance) = options.max_height_difference {
-                    let off_surface = (p[2] - heights[i] as f64).abs();
-                    // A NaN elevation gives a NaN distance and leaves the pixel unknown.
-                    if off_surface.is_nan() || off_surface > tolerance {
-                        continue;
-                    }
-                }
-                *score = scores[i];
+    out.par_chunks_mut(width).zip(depth.metres.par_chunks(width)).enumerate().for_each(|(v, (out_row, depth_row))| {
+        let y_factor = (v as f64 - intrinsics.cy) / intrinsics.fy;
+        for (u, (score, &d)) in out_row.iter_mut().zip(depth_row).enumerate() {
+            if !(d.is_finite() && d > 0.0) {
+                continue;
             }
-        });
+            let d = d as f64;
+            let camera_point = [(u as f64 - intrinsics.cx) / intrinsics.fx * d, y_factor * d, d];
+            let p = camera_to_map.apply(camera_point);
+            let Some(i) = geometry.index_of(p[0], p[1]) else {
+                continue;
+            };
+            if let Some(tolerance) = options.max_height_difference {
+                let off_surface = (p[2] - heights[i] as f64).abs();
+                // A NaN elevation gives a NaN distance and leaves the pixel unknown.
+                if off_surface.is_nan() || off_surface > tolerance {
+                    continue;
+                }
+            }
+            *score = scores[i];
+        }
+    });
     Ok(out)
 }
 
@@ -189,11 +160,7 @@ pub fn project_traversability(
     options: &ProjectionOptions,
 ) -> Result<Vec<u8>> {
     let scores = project_scores(map, depth, intrinsics, camera_to_map, options)?;
-    let unknown = if options.unknown_as_untraversable {
-        UNTRAVERSABLE
-    } else {
-        UNKNOWN
-    };
+    let unknown = if options.unknown_as_untraversable { UNTRAVERSABLE } else { UNKNOWN };
     let threshold = map.threshold;
     Ok(scores
         .iter()

@@ -19,11 +19,7 @@ use crate::projection::{TRAVERSABLE, UNKNOWN, UNTRAVERSABLE};
 
 /// The filtered labels of one frame; both images must have the same size.
 pub fn and_with_semantic_traversability(geometric: &[u8], semantic: &[u8]) -> Result<Vec<u8>> {
-    require_len(
-        "semantic traversability image",
-        geometric.len(),
-        semantic.len(),
-    )?;
+    require_len("semantic traversability image", geometric.len(), semantic.len())?;
     Ok(geometric
         .iter()
         .zip(semantic)
@@ -38,11 +34,7 @@ pub fn and_with_semantic_traversability(geometric: &[u8], semantic: &[u8]) -> Re
 
 /// A semantic traversability image from per-pixel class ids: 1 for ids in
 /// `traversable`, 0 for ids in `untraversable`, 255 for every other id.
-pub fn semantic_traversability(
-    class_ids: &[u32],
-    traversable: &[u32],
-    untraversable: &[u32],
-) -> Vec<u8> {
+pub fn semantic_traversability(class_ids: &[u32], traversable: &[u32], untraversable: &[u32]) -> Vec<u8> {
     class_ids
         .iter()
         .map(|id| {

@@ -43,20 +43,13 @@ pub enum SensorModel {
 
 impl SensorModel {
     /// The laser parameters of the KITTI configs.
-    pub const KITTI_LASER: SensorModel = SensorModel::Laser {
-        min_radius: 0.018,
-        beam_angle: 0.0006,
-        beam_constant: 0.0015,
-    };
+    pub const KITTI_LASER: SensorModel =
+        SensorModel::Laser { min_radius: 0.018, beam_angle: 0.0006, beam_constant: 0.0015 };
 
     pub fn validate(&self) -> Result<()> {
         match *self {
             SensorModel::Perfect => Ok(()),
-            SensorModel::Laser {
-                min_radius,
-                beam_angle,
-                beam_constant,
-            } => {
+            SensorModel::Laser { min_radius, beam_angle, beam_constant } => {
                 require_non_negative("sensor_processor.min_radius", min_radius)?;
                 require_non_negative("sensor_processor.beam_angle", beam_angle)?;
                 require_non_negative("sensor_processor.beam_constant", beam_constant)
@@ -71,16 +64,8 @@ impl SensorModel {
     pub fn height_variance(&self, point: [f64; 3], sensor_origin: [f64; 3]) -> f64 {
         match *self {
             SensorModel::Perfect => 0.0,
-            SensorModel::Laser {
-                min_radius,
-                beam_angle,
-                beam_constant,
-            } => {
-                let d = [
-                    point[0] - sensor_origin[0],
-                    point[1] - sensor_origin[1],
-                    point[2] - sensor_origin[2],
-                ];
+            SensorModel::Laser { min_radius, beam_angle, beam_constant } => {
+                let d = [point[0] - sensor_origin[0], point[1] - sensor_origin[1], point[2] - sensor_origin[2]];
                 let range = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
                 let beam_variance = min_radius * min_radius;
                 let lateral_std = beam_constant + beam_angle * range;
@@ -102,10 +87,7 @@ mod tests {
 
     #[test]
     fn perfect_model_adds_no_variance() {
-        assert_eq!(
-            SensorModel::Perfect.height_variance([1.0, 2.0, 3.0], [0.0; 3]),
-            0.0
-        );
+        assert_eq!(SensorModel::Perfect.height_variance([1.0, 2.0, 3.0], [0.0; 3]), 0.0);
     }
 
     #[test]

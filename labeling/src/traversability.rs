@@ -30,11 +30,7 @@ pub struct TraversabilityWeights {
 impl Default for TraversabilityWeights {
     fn default() -> Self {
         let third = 1.0 / 3.0;
-        TraversabilityWeights {
-            slope: third,
-            step: third,
-            roughness: third,
-        }
+        TraversabilityWeights { slope: third, step: third, roughness: third }
     }
 }
 
@@ -73,19 +69,14 @@ impl TraversabilityParams {
     pub fn tartan_air() -> Self {
         TraversabilityParams {
             surface_normals: SurfaceNormalParams { radius: 0.12 },
-            slope: SlopeParams {
-                critical_value: 1.0,
-            },
+            slope: SlopeParams { critical_value: 1.0 },
             step: StepParams {
                 first_window_radius: 0.11,
                 second_window_radius: 0.11,
                 critical_value: 0.12,
                 critical_cell_number: 4,
             },
-            roughness: RoughnessParams {
-                estimation_radius: 0.15,
-                critical_value: 0.05,
-            },
+            roughness: RoughnessParams { estimation_radius: 0.15, critical_value: 0.05 },
             weights: TraversabilityWeights::default(),
             threshold: default_threshold(),
             zero_if_any_critical: false,
@@ -96,19 +87,14 @@ impl TraversabilityParams {
     pub fn kitti() -> Self {
         TraversabilityParams {
             surface_normals: SurfaceNormalParams { radius: 0.3 },
-            slope: SlopeParams {
-                critical_value: 1.2,
-            },
+            slope: SlopeParams { critical_value: 1.2 },
             step: StepParams {
                 first_window_radius: 0.3,
                 second_window_radius: 0.3,
                 critical_value: 0.4,
                 critical_cell_number: 4,
             },
-            roughness: RoughnessParams {
-                estimation_radius: 0.5,
-                critical_value: 0.6,
-            },
+            roughness: RoughnessParams { estimation_radius: 0.5, critical_value: 0.6 },
             ..Self::tartan_air()
         }
     }
@@ -174,10 +160,7 @@ impl TraversabilityMap {
 }
 
 /// Runs the filter chain on an elevation layer (`NaN` = unknown).
-pub fn compute_traversability(
-    elevation: &GridLayer,
-    params: &TraversabilityParams,
-) -> Result<TraversabilityMap> {
+pub fn compute_traversability(elevation: &GridLayer, params: &TraversabilityParams) -> Result<TraversabilityMap> {
     params.validate()?;
     let normals = surface_normals(elevation, params.surface_normals.radius);
     let slope = slope_angle(&normals);

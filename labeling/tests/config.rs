@@ -43,19 +43,10 @@ fn parameters_match_the_original_table() {
     let tartan = LabelingConfig::builtin("tartan_air").unwrap();
     assert_eq!(tartan.elevation_map.resolution, 0.1);
     assert_eq!(tartan.elevation_map.sensor_processor, SensorModel::Perfect);
-    assert_eq!(
-        tartan.traversability,
-        mlmap_labeling::TraversabilityParams::tartan_air()
-    );
+    assert_eq!(tartan.traversability, mlmap_labeling::TraversabilityParams::tartan_air());
     let kitti = LabelingConfig::builtin("kitti").unwrap();
-    assert_eq!(
-        kitti.elevation_map,
-        mlmap_labeling::ElevationMapParams::kitti()
-    );
-    assert_eq!(
-        kitti.traversability,
-        mlmap_labeling::TraversabilityParams::kitti()
-    );
+    assert_eq!(kitti.elevation_map, mlmap_labeling::ElevationMapParams::kitti());
+    assert_eq!(kitti.traversability, mlmap_labeling::TraversabilityParams::kitti());
 }
 
 #[test]
@@ -63,10 +54,7 @@ fn unknown_key_is_an_error_naming_the_key_and_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(config_dir().join("tartan_air.yaml"))
         .unwrap()
-        .replace(
-            "critical_cell_number: 4",
-            "critical_cell_number: 4\n    critical_cell_count: 4",
-        );
+        .replace("critical_cell_number: 4", "critical_cell_number: 4\n    critical_cell_count: 4");
     let path = dir.path().join("typo.yaml");
     std::fs::write(&path, text).unwrap();
     let err = LabelingConfig::from_file(&path).unwrap_err();
@@ -84,13 +72,8 @@ fn unknown_keys_are_rejected_in_every_section() {
         "projection: { height_check: true }",
         "extra_section: 1",
     ];
-    for (text, key) in cases
-        .iter()
-        .zip(["lenght_in_x", "gain", "height_check", "extra_section"])
-    {
-        let message = LabelingConfig::from_yaml_str(text, "inline.yaml")
-            .unwrap_err()
-            .to_string();
+    for (text, key) in cases.iter().zip(["lenght_in_x", "gain", "height_check", "extra_section"]) {
+        let message = LabelingConfig::from_yaml_str(text, "inline.yaml").unwrap_err().to_string();
         assert!(message.contains(key), "{key}: {message}");
         assert!(message.contains("inline.yaml"), "{message}");
     }
@@ -101,13 +84,8 @@ fn invalid_values_name_the_parameter_and_the_file() {
     let text = std::fs::read_to_string(config_dir().join("kitti.yaml"))
         .unwrap()
         .replace("resolution: 0.2", "resolution: -0.2");
-    let message = LabelingConfig::from_yaml_str(&text, "neg.yaml")
-        .unwrap_err()
-        .to_string();
-    assert!(
-        message.contains("elevation_map.resolution") && message.contains("neg.yaml"),
-        "{message}"
-    );
+    let message = LabelingConfig::from_yaml_str(&text, "neg.yaml").unwrap_err().to_string();
+    assert!(message.contains("elevation_map.resolution") && message.contains("neg.yaml"), "{message}");
     let missing = LabelingConfig::from_file(config_dir().join("no_such.yaml")).unwrap_err();
     assert!(matches!(missing, LabelingError::ConfigIo { .. }));
     assert!(LabelingConfig::builtin("mars").is_err());
@@ -121,9 +99,5 @@ fn robot_config_radii_are_below_a_tenth_of_a_metre_cell_as_its_file_warns() {
     // A 1 m wall: with radii smaller than a cell every filter sees one cell only.
     let layer = GridLayer::from_fn(g, |x, _| if x > 1.0 { 1.0 } else { 0.0 });
     let map = compute_traversability(&layer, &config.traversability).unwrap();
-    assert!(map
-        .traversability
-        .values()
-        .iter()
-        .all(|&t| (t - 1.0).abs() < 1e-6));
+    assert!(map.traversability.values().iter().all(|&t| (t - 1.0).abs() < 1e-6));
 }

@@ -10,11 +10,7 @@ fn laser_params(min_radius: f64) -> ElevationMapParams {
         length_in_y: 4.0,
         robot_centric: false,
         min_variance: 1e-9,
-        sensor_processor: SensorModel::Laser {
-            min_radius,
-            beam_angle: 0.0,
-            beam_constant: 0.0,
-        },
+        sensor_processor: SensorModel::Laser { min_radius, beam_angle: 0.0, beam_constant: 0.0 },
         ..ElevationMapParams::default()
     }
 }
@@ -30,10 +26,7 @@ fn repeated_measurements_reduce_the_variance_as_one_over_n() {
         map.integrate_scan(&scan);
         let (h, var) = map.cell(0.05, 0.05).unwrap();
         let want = sigma * sigma / n as f64;
-        assert!(
-            (var - want).abs() < 1e-9 * want.max(1.0),
-            "n = {n}: {var} vs {want}"
-        );
+        assert!((var - want).abs() < 1e-9 * want.max(1.0), "n = {n}: {var} vs {want}");
         // The fused height is the running mean of ±1 cm measurements.
         let mean = if n % 2 == 0 { 0.0 } else { -0.01 / n as f64 };
         assert!((h - mean).abs() < 1e-7, "n = {n}: h = {h}");
@@ -46,29 +39,17 @@ fn mahalanobis_gate_rejects_an_outlier_from_a_later_scan() {
     params.multi_height_noise = 0.001;
     let mut map = ElevationMap::new(params, [0.0, 0.0]).unwrap();
     map.begin_scan();
-    assert_eq!(
-        map.add_measurement(0.0, 0.0, 0.0, 0.01).unwrap(),
-        Some(CellUpdate::Initialized)
-    );
+    assert_eq!(map.add_measurement(0.0, 0.0, 0.0, 0.01).unwrap(), Some(CellUpdate::Initialized));
     map.begin_scan();
     // σ = 0.1, gate 2.5σ = 0.25: 0.2 passes, 1.0 does not.
-    assert_eq!(
-        map.add_measurement(0.0, 0.0, 0.2, 0.01).unwrap(),
-        Some(CellUpdate::Fused)
-    );
+    assert_eq!(map.add_measurement(0.0, 0.0, 0.2, 0.01).unwrap(), Some(CellUpdate::Fused));
     let (h, var) = map.cell(0.0, 0.0).unwrap();
     assert!((h - 0.1).abs() < 1e-12 && (var - 0.005).abs() < 1e-12);
     map.begin_scan();
-    assert_eq!(
-        map.add_measurement(0.0, 0.0, 1.0, 0.01).unwrap(),
-        Some(CellUpdate::RejectedOutlier)
-    );
+    assert_eq!(map.add_measurement(0.0, 0.0, 1.0, 0.01).unwrap(), Some(CellUpdate::RejectedOutlier));
     let (h2, var2) = map.cell(0.0, 0.0).unwrap();
     assert_eq!(h2, h);
-    assert!(
-        (var2 - (0.005 + 0.001)).abs() < 1e-12,
-        "multi-height noise widens the variance"
-    );
+    assert!((var2 - (0.005 + 0.001)).abs() < 1e-12, "multi-height noise widens the variance");
 }
 
 #[test]
@@ -76,19 +57,10 @@ fn several_returns_in_one_scan_keep_the_highest_surface() {
     let mut map = ElevationMap::new(laser_params(0.01), [0.0, 0.0]).unwrap();
     map.begin_scan();
     map.add_measurement(0.0, 0.0, 0.0, 1e-4).unwrap();
-    assert_eq!(
-        map.add_measurement(0.0, 0.0, 0.5, 1e-4).unwrap(),
-        Some(CellUpdate::ReplacedByHigher)
-    );
-    assert_eq!(
-        map.add_measurement(0.0, 0.0, 0.1, 1e-4).unwrap(),
-        Some(CellUpdate::IgnoredLower)
-    );
+    assert_eq!(map.add_measurement(0.0, 0.0, 0.5, 1e-4).unwrap(), Some(CellUpdate::ReplacedByHigher));
+    assert_eq!(map.add_measurement(0.0, 0.0, 0.1, 1e-4).unwrap(), Some(CellUpdate::IgnoredLower));
     // A second return on the same top surface is fused.
-    assert_eq!(
-        map.add_measurement(0.0, 0.0, 0.502, 1e-4).unwrap(),
-        Some(CellUpdate::Fused)
-    );
+    assert_eq!(map.add_measurement(0.0, 0.0, 0.502, 1e-4).unwrap(), Some(CellUpdate::Fused));
     let (h, _) = map.cell(0.0, 0.0).unwrap();
     assert!((h - 0.501).abs() < 1e-12);
 }
@@ -102,18 +74,10 @@ fn variance_is_clamped_and_too_large_a_variance_is_forgotten() {
     let mut map = ElevationMap::new(params, [0.0, 0.0]).unwrap();
     map.begin_scan();
     map.add_measurement(0.0, 0.0, 0.0, 0.0).unwrap();
-    assert_eq!(
-        map.cell(0.0, 0.0).unwrap().1,
-        1e-4,
-        "raised to min_variance"
-    );
+    assert_eq!(map.cell(0.0, 0.0).unwrap().1, 1e-4, "raised to min_variance");
     map.begin_scan();
     map.add_measurement(0.0, 0.0, 0.0, 0.5).unwrap();
-    assert_eq!(
-        map.cell(0.0, 0.0).unwrap().1,
-        1e-4,
-        "fusion never goes below min_variance"
-    );
+    assert_eq!(map.cell(0.0, 0.0).unwrap().1, 1e-4, "fusion never goes below min_variance");
     // Two outliers push the variance past max_variance: the next measurement replaces the height.
     for _ in 0..2 {
         map.begin_scan();
@@ -121,10 +85,7 @@ fn variance_is_clamped_and_too_large_a_variance_is_forgotten() {
     }
     assert!(map.cell(0.0, 0.0).unwrap().1.is_infinite());
     map.begin_scan();
-    assert_eq!(
-        map.add_measurement(0.0, 0.0, 5.0, 1e-4).unwrap(),
-        Some(CellUpdate::Initialized)
-    );
+    assert_eq!(map.add_measurement(0.0, 0.0, 5.0, 1e-4).unwrap(), Some(CellUpdate::Initialized));
     assert_eq!(map.cell(0.0, 0.0).unwrap().0, 5.0);
 }
 

@@ -4,8 +4,8 @@ mod common;
 
 use common::{heights, square_grid, SeededRng};
 use mlmap_labeling::{
-    compute_traversability, roughness, slope_angle, slope_score, step_heights, step_score,
-    surface_normals, GridLayer, RoughnessParams, SlopeParams, StepParams, TraversabilityParams,
+    compute_traversability, roughness, slope_angle, slope_score, step_heights, step_score, surface_normals, GridLayer,
+    RoughnessParams, SlopeParams, StepParams, TraversabilityParams,
 };
 
 #[test]
@@ -28,21 +28,11 @@ fn tilted_plane_gives_its_normal_slope_angle_and_score() {
             }
         }
     }
-    let score = slope_score(
-        &angle,
-        &SlopeParams {
-            critical_value: 1.0,
-        },
-    );
+    let score = slope_score(&angle, &SlopeParams { critical_value: 1.0 });
     let s = score.get(20, 20).unwrap() as f64;
     assert!((s - (1.0 - alpha / 1.0)).abs() < 1e-3, "score {s}");
     // Steeper than θ_crit: score 0.
-    let critical = slope_score(
-        &angle,
-        &SlopeParams {
-            critical_value: 0.3,
-        },
-    );
+    let critical = slope_score(&angle, &SlopeParams { critical_value: 0.3 });
     assert_eq!(critical.get(20, 20), Some(0.0));
 }
 
@@ -64,12 +54,7 @@ fn flat_plane_and_sparse_cells_give_upward_normals() {
 }
 
 fn tartan_step() -> StepParams {
-    StepParams {
-        first_window_radius: 0.11,
-        second_window_radius: 0.11,
-        critical_value: 0.12,
-        critical_cell_number: 4,
-    }
+    StepParams { first_window_radius: 0.11, second_window_radius: 0.11, critical_value: 0.12, critical_cell_number: 4 }
 }
 
 #[test]
@@ -140,9 +125,7 @@ fn gaussian_noise_on_a_flat_plane_gives_roughness_near_its_std() {
     let g = square_grid(100, 0.1);
     let sigma = 0.02;
     let mut rng = SeededRng::new(7);
-    let values: Vec<f32> = (0..g.len())
-        .map(|_| (sigma * rng.normal()) as f32)
-        .collect();
+    let values: Vec<f32> = (0..g.len()).map(|_| (sigma * rng.normal()) as f32).collect();
     let layer = GridLayer::from_values(g, values).unwrap();
     let normals = surface_normals(&layer, 0.5);
     let rough = roughness(&layer, &normals, 0.5);
@@ -157,10 +140,7 @@ fn gaussian_noise_on_a_flat_plane_gives_roughness_near_its_std() {
     }
     let mean = sum / count;
     // A fitted plane absorbs 3 of the 81 degrees of freedom: expected ≈ σ·√(78/80) ≈ 0.987σ.
-    assert!(
-        (mean / sigma - 1.0).abs() < 0.05,
-        "mean roughness {mean} vs σ {sigma}"
-    );
+    assert!((mean / sigma - 1.0).abs() < 0.05, "mean roughness {mean} vs σ {sigma}");
 }
 
 #[test]
@@ -182,13 +162,8 @@ fn roughness_of_a_plane_is_zero_and_of_a_known_pattern_is_exact() {
     let rough = roughness(&layer, &flat, 0.11);
     let r = rough.get(5, 5).unwrap() as f64;
     assert!((r - d / 5f64.sqrt()).abs() < 1e-6, "{r}");
-    let score = mlmap_labeling::roughness_score(
-        &rough,
-        &RoughnessParams {
-            estimation_radius: 0.11,
-            critical_value: 0.05,
-        },
-    );
+    let score =
+        mlmap_labeling::roughness_score(&rough, &RoughnessParams { estimation_radius: 0.11, critical_value: 0.05 });
     let want = 1.0 - (d / 5f64.sqrt()) / 0.05;
     assert!((score.get(5, 5).unwrap() as f64 - want).abs() < 1e-5);
 }
@@ -245,25 +220,15 @@ fn paper_rule_zeroes_a_cell_with_one_critical_characteristic() {
     assert!((summed.traversability.get(ix, iy).unwrap() - 2.0 / 3.0).abs() < 1e-6);
     assert_eq!(zeroed.traversability.get(ix, iy), Some(0.0));
     // Far from the step both agree.
-    assert_eq!(
-        summed.traversability.get(3, 10),
-        zeroed.traversability.get(3, 10)
-    );
+    assert_eq!(summed.traversability.get(3, 10), zeroed.traversability.get(3, 10));
 }
 
 #[test]
 fn output_does_not_depend_on_the_thread_count() {
     let g = square_grid(120, 0.1);
     let mut rng = SeededRng::new(11);
-    let values: Vec<f32> = (0..g.len())
-        .map(|i| {
-            if i % 17 == 0 {
-                f32::NAN
-            } else {
-                (0.05 * rng.normal()) as f32
-            }
-        })
-        .collect();
+    let values: Vec<f32> =
+        (0..g.len()).map(|i| if i % 17 == 0 { f32::NAN } else { (0.05 * rng.normal()) as f32 }).collect();
     let layer = GridLayer::from_values(g, values).unwrap();
     let params = TraversabilityParams::kitti();
     let run = |threads| {
@@ -289,8 +254,6 @@ fn invalid_parameters_are_errors_not_panics() {
     assert!(compute_traversability(&layer, &params).is_err());
     let mut params = TraversabilityParams::default();
     params.step.critical_cell_number = 0;
-    let err = compute_traversability(&layer, &params)
-        .unwrap_err()
-        .to_string();
+    let err = compute_traversability(&layer, &params).unwrap_err().to_string();
     assert!(err.contains("critical_cell_number"), "{err}");
 }

@@ -5,26 +5,18 @@ mod common;
 use common::heights;
 use mlmap_core::Transform;
 use mlmap_labeling::{
-    and_with_semantic_traversability, compute_traversability, depth_from_u16,
-    project_traversability, CameraIntrinsics, DepthImage, GridGeometry, ProjectionOptions,
-    TraversabilityParams, UNKNOWN,
+    and_with_semantic_traversability, compute_traversability, depth_from_u16, project_traversability, CameraIntrinsics,
+    DepthImage, GridGeometry, ProjectionOptions, TraversabilityParams, UNKNOWN,
 };
 
 const W: usize = 40;
 const H: usize = 30;
 // The quarter-pixel principal point keeps back-projected points 2.5 cm off cell boundaries.
-const INTRINSICS: CameraIntrinsics = CameraIntrinsics {
-    fx: 20.0,
-    fy: 20.0,
-    cx: 20.25,
-    cy: 15.25,
-};
+const INTRINSICS: CameraIntrinsics = CameraIntrinsics { fx: 20.0, fy: 20.0, cx: 20.25, cy: 15.25 };
 
 /// Camera at (0, 0, height) looking straight down: optical x → map x, y → −y, z → −z.
 fn downward_camera(height: f64) -> Transform {
-    Transform::from_row_major(&[
-        1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0, height,
-    ])
+    Transform::from_row_major(&[1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0, height])
 }
 
 fn flat_map(unknown_patch: bool) -> mlmap_labeling::TraversabilityMap {
@@ -70,10 +62,7 @@ fn flat_ground_gives_ones_where_depth_is_valid_and_255_where_it_is_zero() {
         &DepthImage::new(W, H, &depth).unwrap(),
         &INTRINSICS,
         &downward_camera(2.0),
-        &ProjectionOptions {
-            unknown_as_untraversable: true,
-            ..Default::default()
-        },
+        &ProjectionOptions { unknown_as_untraversable: true, ..Default::default() },
     )
     .unwrap();
     assert!(invalid.iter().all(|&i| legacy[i] == 0));
@@ -112,24 +101,16 @@ fn height_check_marks_points_off_the_surface_unknown() {
     // A pixel that sees something 1 m above the ground.
     depth[W * 15 + 20] = 1.0;
     let image = DepthImage::new(W, H, &depth).unwrap();
-    let original = project_traversability(
-        &map,
-        &image,
-        &INTRINSICS,
-        &downward_camera(2.0),
-        &ProjectionOptions::default(),
-    )
-    .unwrap();
+    let original =
+        project_traversability(&map, &image, &INTRINSICS, &downward_camera(2.0), &ProjectionOptions::default())
+            .unwrap();
     assert_eq!(original[W * 15 + 20], 1, "the original ignores the height");
     let checked = project_traversability(
         &map,
         &image,
         &INTRINSICS,
         &downward_camera(2.0),
-        &ProjectionOptions {
-            max_height_difference: Some(0.3),
-            ..Default::default()
-        },
+        &ProjectionOptions { max_height_difference: Some(0.3), ..Default::default() },
     )
     .unwrap();
     assert_eq!(checked[W * 15 + 20], UNKNOWN);
@@ -169,10 +150,7 @@ fn bad_sizes_and_intrinsics_are_errors() {
     let depth = vec![2.0f32; 10];
     assert!(DepthImage::new(W, H, &depth).is_err());
     let depth = vec![2.0f32; W * H];
-    let bad = CameraIntrinsics {
-        fx: 0.0,
-        ..INTRINSICS
-    };
+    let bad = CameraIntrinsics { fx: 0.0, ..INTRINSICS };
     let result = project_traversability(
         &map,
         &DepthImage::new(W, H, &depth).unwrap(),

@@ -11,9 +11,7 @@ pub enum Error {
     InvalidResolution(f64),
 
     /// Sensor-model parameters are probabilities; 0 and 1 would be infinite log-odds.
-    #[error(
-        "sensor model parameter {name} must be a probability strictly between 0 and 1, got {value}"
-    )]
+    #[error("sensor model parameter {name} must be a probability strictly between 0 and 1, got {value}")]
     InvalidProbability { name: &'static str, value: f64 },
 
     /// Log-odds must be finite numbers.
@@ -43,11 +41,7 @@ pub enum Error {
 
     /// A well-formed file holding a tree type this crate does not bind.
     #[error("{} holds an octree of type {tree_type:?}, expected {expected}", path.display())]
-    UnsupportedTreeType {
-        path: PathBuf,
-        tree_type: String,
-        expected: &'static str,
-    },
+    UnsupportedTreeType { path: PathBuf, tree_type: String, expected: &'static str },
 
     /// liboctomap threw a C++ exception (for example out of memory).
     #[error("liboctomap failed while {action}: {message}")]
@@ -56,9 +50,6 @@ pub enum Error {
 
 impl Error {
     pub(crate) fn octomap(action: impl Into<String>, exception: cxx::Exception) -> Self {
-        Error::Octomap {
-            action: action.into(),
-            message: exception.what().to_owned(),
-        }
+        Error::Octomap { action: action.into(), message: exception.what().to_owned() }
     }
 }

@@ -28,15 +28,7 @@ mod bridge {
         fn memory_usage(tree: &Tree) -> usize;
 
         fn set_node_log_odds(tree: Pin<&mut Tree>, x: f64, y: f64, z: f64, log_odds: f32) -> bool;
-        fn set_node_color(
-            tree: Pin<&mut Tree>,
-            x: f64,
-            y: f64,
-            z: f64,
-            r: u8,
-            g: u8,
-            b: u8,
-        ) -> Result<bool>;
+        fn set_node_color(tree: Pin<&mut Tree>, x: f64, y: f64, z: f64, r: u8, g: u8, b: u8) -> Result<bool>;
         fn update_inner_occupancy(tree: Pin<&mut Tree>);
         fn prune(tree: Pin<&mut Tree>);
         fn expand(tree: Pin<&mut Tree>);
@@ -68,11 +60,7 @@ mod bridge {
 
         fn serialize_binary(tree: &Tree) -> Result<UniquePtr<CxxString>>;
         fn serialize_full(tree: &Tree) -> Result<UniquePtr<CxxString>>;
-        fn deserialize_binary(
-            body: &[u8],
-            resolution: f64,
-            expected_nodes: usize,
-        ) -> Result<UniquePtr<Tree>>;
+        fn deserialize_binary(body: &[u8], resolution: f64, expected_nodes: usize) -> Result<UniquePtr<Tree>>;
         fn deserialize_full(
             body: &[u8],
             resolution: f64,

@@ -37,23 +37,13 @@ struct Walk<'a> {
 
 impl<'a> Walk<'a> {
     fn new(body: &'a [u8]) -> Self {
-        Walk {
-            body,
-            position: 0,
-            nodes: 0,
-        }
+        Walk { body, position: 0, nodes: 0 }
     }
 
     fn take(&mut self, length: usize, depth: u8) -> Result<&'a [u8], String> {
-        let record = self
-            .body
-            .get(self.position..self.position + length)
-            .ok_or_else(|| {
-                format!(
-                    "the tree data ends at byte {} of a node at depth {depth} (file truncated?)",
-                    self.body.len()
-                )
-            })?;
+        let record = self.body.get(self.position..self.position + length).ok_or_else(|| {
+            format!("the tree data ends at byte {} of a node at depth {depth} (file truncated?)", self.body.len())
+        })?;
         self.position += length;
         Ok(record)
     }
@@ -87,10 +77,7 @@ impl<'a> Walk<'a> {
         let record = self.take(value_bytes + 1, depth)?;
         let log_odds = f32::from_le_bytes([record[0], record[1], record[2], record[3]]);
         if !log_odds.is_finite() {
-            return Err(format!(
-                "node {} at depth {depth} has log-odds {log_odds}",
-                self.nodes
-            ));
+            return Err(format!("node {} at depth {depth} has log-odds {log_odds}", self.nodes));
         }
         let children = record[value_bytes];
         if children != 0 && depth >= TREE_DEPTH {
@@ -104,9 +91,7 @@ impl<'a> Walk<'a> {
 }
 
 fn too_deep(depth: u8) -> String {
-    format!(
-        "the tree data has a node at depth {depth}, deeper than liboctomap's {TREE_DEPTH} levels"
-    )
+    format!("the tree data has a node at depth {depth}, deeper than liboctomap's {TREE_DEPTH} levels")
 }
 
 #[cfg(test)]

@@ -30,32 +30,22 @@ pub(crate) struct FileHeader {
 
 /// Reads the header at the start of `bytes`; the error says what is wrong with it.
 pub(crate) fn parse_header(bytes: &[u8]) -> Result<FileHeader, String> {
-    let first_line_end = bytes
-        .iter()
-        .position(|&b| b == b'\n')
-        .unwrap_or(bytes.len());
+    let first_line_end = bytes.iter().position(|&b| b == b'\n').unwrap_or(bytes.len());
     let first_line = &bytes[..first_line_end];
     let encoding = if first_line.starts_with(BINARY_FIRST_LINE.as_bytes()) {
         Encoding::Binary
     } else if first_line.starts_with(FULL_FIRST_LINE.as_bytes()) {
         Encoding::Full
     } else {
-        return Err(format!(
-            "the first line is not {BINARY_FIRST_LINE:?} (.bt) or {FULL_FIRST_LINE:?} (.ot)"
-        ));
+        return Err(format!("the first line is not {BINARY_FIRST_LINE:?} (.bt) or {FULL_FIRST_LINE:?} (.ot)"));
     };
 
-    let mut tokens = Tokens {
-        bytes,
-        position: first_line_end,
-    };
+    let mut tokens = Tokens { bytes, position: first_line_end };
     let mut tree_type = String::new();
     let mut size = 0;
     let mut resolution = 0.0;
     loop {
-        let keyword = tokens
-            .next()
-            .ok_or("the header ends before its `data` line")?;
+        let keyword = tokens.next().ok_or("the header ends before its `data` line")?;
         match keyword {
             b"data" => {
                 tokens.skip_line();
@@ -77,22 +67,13 @@ pub(crate) fn parse_header(bytes: &[u8]) -> Result<FileHeader, String> {
         tree_type = "OcTree".to_owned();
     }
     if !(resolution.is_finite() && resolution > 0.0) {
-        return Err(format!(
-            "the header's resolution {resolution} is not a finite number > 0"
-        ));
+        return Err(format!("the header's resolution {resolution} is not a finite number > 0"));
     }
-    Ok(FileHeader {
-        encoding,
-        tree_type,
-        size,
-        resolution,
-        body_start: tokens.position,
-    })
+    Ok(FileHeader { encoding, tree_type, size, resolution, body_start: tokens.position })
 }
 
 fn parse_value<T: std::str::FromStr>(keyword: &str, text: &str) -> Result<T, String> {
-    text.parse()
-        .map_err(|_| format!("the header's {keyword} {text:?} is not a valid number"))
+    text.parse().map_err(|_| format!("the header's {keyword} {text:?} is not a valid number"))
 }
 
 /// Whitespace-separated tokens, as C++'s `stream >> std::string` yields them.
@@ -105,28 +86,20 @@ impl<'a> Tokens<'a> {
     fn next(&mut self) -> Option<&'a [u8]> {
         let rest = &self.bytes[self.position..];
         let start = self.position + rest.iter().position(|b| !is_c_space(*b))?;
-        let length = self.bytes[start..]
-            .iter()
-            .position(|b| is_c_space(*b))
-            .unwrap_or(self.bytes.len() - start);
+        let length = self.bytes[start..].iter().position(|b| is_c_space(*b)).unwrap_or(self.bytes.len() - start);
         self.position = start + length;
         Some(&self.bytes[start..self.position])
     }
 
     fn value(&mut self, keyword: &str) -> Result<&'a str, String> {
-        let token = self
-            .next()
-            .ok_or_else(|| format!("the header ends after `{keyword}`"))?;
+        let token = self.next().ok_or_else(|| format!("the header ends after `{keyword}`"))?;
         std::str::from_utf8(token).map_err(|_| format!("the header's {keyword} is not text"))
     }
 
     /// Moves past the next newline (or to the end).
     fn skip_line(&mut self) {
         let rest = &self.bytes[self.position..];
-        self.position += rest
-            .iter()
-            .position(|&b| b == b'\n')
-            .map_or(rest.len(), |newline| newline + 1);
+        self.position += rest.iter().position(|&b| b == b'\n').map_or(rest.len(), |newline| newline + 1);
     }
 }
 
@@ -175,34 +148,16 @@ mod tests {
     fn rejects_broken_headers() {
         let cases: [(&[u8], &str); 7] = [
             (b"", "first line"),
-            (
-                b"# Octomap OcTree binari file\nid OcTree\nres 0.1\ndata\n",
-                "first line",
-            ),
-            (
-                b"# Octomap OcTree binary file\nid OcTree\nres 0.1\n",
-                "`data`",
-            ),
+            (b"# Octomap OcTree binari file\nid OcTree\nres 0.1\ndata\n", "first line"),
+            (b"# Octomap OcTree binary file\nid OcTree\nres 0.1\n", "`data`"),
             (b"# Octomap OcTree binary file\nres 0.1\ndata\n", "`id`"),
-            (
-                b"# Octomap OcTree binary file\nid OcTree\ndata\n",
-                "resolution 0",
-            ),
-            (
-                b"# Octomap OcTree binary file\nid OcTree\nres -1\ndata\n",
-                "resolution -1",
-            ),
-            (
-                b"# Octomap OcTree binary file\nid OcTree\nsize x\ndata\n",
-                "size \"x\"",
-            ),
+            (b"# Octomap OcTree binary file\nid OcTree\ndata\n", "resolution 0"),
+            (b"# Octomap OcTree binary file\nid OcTree\nres -1\ndata\n", "resolution -1"),
+            (b"# Octomap OcTree binary file\nid OcTree\nsize x\ndata\n", "size \"x\""),
         ];
         for (text, expected) in cases {
             let error = parse_header(text).unwrap_err();
-            assert!(
-                error.contains(expected),
-                "{error:?} should mention {expected:?}"
-            );
+            assert!(error.contains(expected), "{error:?} should mention {expected:?}");
         }
     }
 }

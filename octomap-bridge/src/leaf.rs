@@ -32,8 +32,8 @@ impl<K: TreeKind> Tree<K> {
     /// Every leaf in liboctomap's depth-first order. One call across the FFI returns all
     /// of them as columns, so this stays fast for hundreds of thousands of leaves.
     pub fn leaves(&self) -> Result<Vec<Leaf>, Error> {
-        let table = ffi::collect_leaves(self.native())
-            .map_err(|exception| Error::octomap("collecting leaves", exception))?;
+        let table =
+            ffi::collect_leaves(self.native()).map_err(|exception| Error::octomap("collecting leaves", exception))?;
         let centers = table.centers().chunks_exact(3);
         let colors = table.colors().chunks_exact(3);
         let mut colors = colors.map(|rgb| [rgb[0], rgb[1], rgb[2]]);

@@ -7,9 +7,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::Error;
 use crate::ffi;
-use crate::file_body::{
-    count_binary_nodes, count_full_nodes, COLOR_OCTREE_VALUE_BYTES, OCTREE_VALUE_BYTES,
-};
+use crate::file_body::{count_binary_nodes, count_full_nodes, COLOR_OCTREE_VALUE_BYTES, OCTREE_VALUE_BYTES};
 use crate::file_header::{parse_header, Encoding, FileHeader};
 use crate::kind::{Colored, Occupancy, TreeKind};
 use crate::tree::{ColorOcTree, OcTree, Tree};
@@ -73,19 +71,9 @@ struct OctomapFile {
 
 impl OctomapFile {
     fn load(path: &Path) -> Result<Self, Error> {
-        let bytes = fs::read(path).map_err(|source| Error::Read {
-            path: path.to_owned(),
-            source,
-        })?;
-        let header = parse_header(&bytes).map_err(|reason| Error::Corrupt {
-            path: path.to_owned(),
-            reason,
-        })?;
-        Ok(OctomapFile {
-            path: path.to_owned(),
-            bytes,
-            header,
-        })
+        let bytes = fs::read(path).map_err(|source| Error::Read { path: path.to_owned(), source })?;
+        let header = parse_header(&bytes).map_err(|reason| Error::Corrupt { path: path.to_owned(), reason })?;
+        Ok(OctomapFile { path: path.to_owned(), bytes, header })
     }
 
     fn body(&self) -> &[u8] {
@@ -93,18 +81,11 @@ impl OctomapFile {
     }
 
     fn corrupt(&self, reason: impl Into<String>) -> Error {
-        Error::Corrupt {
-            path: self.path.clone(),
-            reason: reason.into(),
-        }
+        Error::Corrupt { path: self.path.clone(), reason: reason.into() }
     }
 
     fn unsupported(&self, expected: &'static str) -> Error {
-        Error::UnsupportedTreeType {
-            path: self.path.clone(),
-            tree_type: self.header.tree_type.clone(),
-            expected,
-        }
+        Error::UnsupportedTreeType { path: self.path.clone(), tree_type: self.header.tree_type.clone(), expected }
     }
 
     /// Fails unless the body holds exactly the number of nodes the header announces.
@@ -139,19 +120,10 @@ impl OctomapFile {
             "ColorOcTree" => true,
             _ => return Err(self.unsupported("OcTree or ColorOcTree")),
         };
-        let value_bytes = if colored {
-            COLOR_OCTREE_VALUE_BYTES
-        } else {
-            OCTREE_VALUE_BYTES
-        };
+        let value_bytes = if colored { COLOR_OCTREE_VALUE_BYTES } else { OCTREE_VALUE_BYTES };
         self.check_node_count(count_full_nodes(self.body(), value_bytes))?;
-        let native = ffi::deserialize_full(
-            self.body(),
-            self.header.resolution,
-            colored,
-            self.header.size,
-        )
-        .map_err(|exception| self.corrupt(format!("liboctomap: {}", exception.what())))?;
+        let native = ffi::deserialize_full(self.body(), self.header.resolution, colored, self.header.size)
+            .map_err(|exception| self.corrupt(format!("liboctomap: {}", exception.what())))?;
         Ok(if colored {
             AnyTree::ColorOcTree(Tree::from_native(native))
         } else {

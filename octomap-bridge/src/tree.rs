@@ -41,16 +41,8 @@ impl<K: TreeKind> Tree<K> {
     /// Wraps a handle from the bridge; the caller asked C++ for a tree of kind `K`.
     pub(crate) fn from_native(native: UniquePtr<ffi::Tree>) -> Self {
         assert!(!native.is_null(), "liboctomap returned no tree");
-        assert_eq!(
-            ffi::is_colored(&native),
-            K::COLORED,
-            "tree kind mismatch across the bridge"
-        );
-        Tree {
-            native,
-            inner_nodes_stale: false,
-            kind: PhantomData,
-        }
+        assert_eq!(ffi::is_colored(&native), K::COLORED, "tree kind mismatch across the bridge");
+        Tree { native, inner_nodes_stale: false, kind: PhantomData }
     }
 
     pub(crate) fn native(&self) -> &ffi::Tree {
@@ -90,13 +82,7 @@ impl<K: TreeKind> Tree<K> {
     /// clamping thresholds. Inner nodes are refreshed later, by
     /// [`update_inner_occupancy`](Self::update_inner_occupancy) or by the operations that
     /// need them, which keeps bulk loading fast.
-    pub fn set_node_log_odds(
-        &mut self,
-        x: f64,
-        y: f64,
-        z: f64,
-        log_odds: f32,
-    ) -> Result<(), Error> {
+    pub fn set_node_log_odds(&mut self, x: f64, y: f64, z: f64, log_odds: f32) -> Result<(), Error> {
         if !log_odds.is_finite() {
             return Err(Error::InvalidLogOdds(log_odds));
         }
@@ -178,18 +164,13 @@ mod tests {
         assert_send::<ColorOcTree>();
         let mut tree = OcTree::new(0.1).unwrap();
         tree.set_node_log_odds(0.05, 0.05, 0.05, 1.0).unwrap();
-        let moved = std::thread::spawn(move || tree.num_leaves())
-            .join()
-            .unwrap();
+        let moved = std::thread::spawn(move || tree.num_leaves()).join().unwrap();
         assert_eq!(moved, 1);
     }
 
     #[test]
     fn debug_names_the_tree_type() {
         let tree = ColorOcTree::new(0.2).unwrap();
-        assert_eq!(
-            format!("{tree:?}"),
-            "ColorOcTree { resolution: 0.2, size: 0, .. }"
-        );
+        assert_eq!(format!("{tree:?}"), "ColorOcTree { resolution: 0.2, size: 0, .. }");
     }
 }

@@ -22,9 +22,7 @@ fn ot_round_trip_keeps_colours() {
         let shade = (index * 9) as u8;
         let leaf = leaves
             .iter()
-            .find(|leaf| {
-                (leaf.x - x).abs() < 1e-4 && (leaf.y - y).abs() < 1e-4 && (leaf.z - z).abs() < 1e-4
-            })
+            .find(|leaf| (leaf.x - x).abs() < 1e-4 && (leaf.y - y).abs() < 1e-4 && (leaf.z - z).abs() < 1e-4)
             .unwrap();
         assert_eq!(leaf.color, Some([shade, 255 - shade, 17]));
     }
@@ -32,11 +30,7 @@ fn ot_round_trip_keeps_colours() {
 
 #[test]
 fn octree_leaves_have_no_colour_and_colour_leaves_default_to_white() {
-    assert!(common::sample_octree()
-        .leaves()
-        .unwrap()
-        .iter()
-        .all(|leaf| leaf.color.is_none()));
+    assert!(common::sample_octree().leaves().unwrap().iter().all(|leaf| leaf.color.is_none()));
     let mut tree = ColorOcTree::new(0.1).unwrap();
     tree.set_node_log_odds(0.05, 0.05, 0.05, 1.0).unwrap();
     assert_eq!(tree.leaves().unwrap()[0].color, Some([255, 255, 255]));

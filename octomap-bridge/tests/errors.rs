@@ -9,19 +9,13 @@ use octomap_bridge::{AnyTree, ColorOcTree, Error, OcTree};
 
 /// Every reader fails on `path`, each error's message naming the path.
 fn assert_every_reader_fails(path: &Path) {
-    let results = [
-        OcTree::read_bt(path).map(|_| ()),
-        AnyTree::read_ot(path).map(|_| ()),
-        AnyTree::read(path).map(|_| ()),
-    ];
+    let results =
+        [OcTree::read_bt(path).map(|_| ()), AnyTree::read_ot(path).map(|_| ()), AnyTree::read(path).map(|_| ())];
     for result in results {
         let error = result.expect_err("a bad file must not read");
         let message = error.to_string();
         eprintln!("{message}");
-        assert!(
-            message.contains(&path.display().to_string()),
-            "{message:?} must name the path"
-        );
+        assert!(message.contains(&path.display().to_string()), "{message:?} must name the path");
     }
 }
 
@@ -67,16 +61,7 @@ fn truncated_copies_of_a_bt_file_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let bytes = fs::read(valid_bt(dir.path())).unwrap();
     let body = bytes.windows(5).position(|w| w == b"data\n").unwrap() + 5;
-    for length in [
-        0,
-        10,
-        body - 3,
-        body,
-        body + 1,
-        body + 2,
-        bytes.len() / 2,
-        bytes.len() - 1,
-    ] {
+    for length in [0, 10, body - 3, body, body + 1, body + 2, bytes.len() / 2, bytes.len() - 1] {
         let path = dir.path().join(format!("truncated-{length}.bt"));
         fs::write(&path, &bytes[..length]).unwrap();
         assert_every_reader_fails(&path);
@@ -107,13 +92,9 @@ fn random_bytes_are_refused() {
 #[test]
 fn random_bytes_after_a_valid_header_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    for (seed, first_line) in [
-        (1, "# Octomap OcTree binary file"),
-        (2, "# Octomap OcTree file"),
-    ] {
+    for (seed, first_line) in [(1, "# Octomap OcTree binary file"), (2, "# Octomap OcTree file")] {
         let path = dir.path().join(format!("noise-{seed}"));
-        let mut bytes =
-            format!("{first_line}\nid OcTree\nsize 171287\nres 0.1\ndata\n").into_bytes();
+        let mut bytes = format!("{first_line}\nid OcTree\nsize 171287\nres 0.1\ndata\n").into_bytes();
         bytes.extend(random_bytes(65_536, seed));
         fs::write(&path, bytes).unwrap();
         assert_every_reader_fails(&path);
@@ -125,8 +106,7 @@ fn an_endless_chain_of_inner_nodes_is_refused() {
     // liboctomap's reader would recurse as long as the bits say "has children".
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("deep.bt");
-    let mut bytes =
-        b"# Octomap OcTree binary file\nid OcTree\nsize 4000000\nres 0.1\ndata\n".to_vec();
+    let mut bytes = b"# Octomap OcTree binary file\nid OcTree\nsize 4000000\nres 0.1\ndata\n".to_vec();
     bytes.extend(std::iter::repeat_n(0xff, 1 << 20));
     fs::write(&path, bytes).unwrap();
     let error = OcTree::read_bt(&path).unwrap_err();
@@ -138,17 +118,10 @@ fn a_bt_with_a_wrong_header_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let original = fs::read(valid_bt(dir.path())).unwrap();
     let text = String::from_utf8_lossy(&original[..200]).into_owned();
-    let size_line = text
-        .lines()
-        .find(|line| line.starts_with("size "))
-        .unwrap()
-        .to_owned();
+    let size_line = text.lines().find(|line| line.starts_with("size ")).unwrap().to_owned();
     let size: usize = size_line[5..].parse().unwrap();
     let broken_headers = [
-        (
-            "# Octomap OcTree binary file",
-            "# Octomap OcTree binari file",
-        ),
+        ("# Octomap OcTree binary file", "# Octomap OcTree binari file"),
         ("id OcTree", "id Nonsense"),
         ("id OcTree", "id ColorOcTree"),
         ("res 0.1", "res 0"),
@@ -179,46 +152,24 @@ fn writing_into_a_missing_directory_is_a_write_error() {
     for result in [tree.write_bt(&path), tree.write_ot(&path)] {
         let error = result.unwrap_err();
         assert!(matches!(error, Error::Write { .. }));
-        assert!(
-            error.to_string().contains(&path.display().to_string()),
-            "{error}"
-        );
+        assert!(error.to_string().contains(&path.display().to_string()), "{error}");
     }
 }
 
 #[test]
 fn bad_arguments_are_refused() {
     for resolution in [0.0, -0.1, f64::NAN, f64::INFINITY] {
-        assert!(matches!(
-            OcTree::new(resolution),
-            Err(Error::InvalidResolution(_))
-        ));
-        assert!(matches!(
-            ColorOcTree::new(resolution),
-            Err(Error::InvalidResolution(_))
-        ));
+        assert!(matches!(OcTree::new(resolution), Err(Error::InvalidResolution(_))));
+        assert!(matches!(ColorOcTree::new(resolution), Err(Error::InvalidResolution(_))));
     }
     let mut tree = OcTree::new(0.1).unwrap();
-    for [x, y, z] in [
-        [1e9, 0.0, 0.0],
-        [f64::NAN, 0.0, 0.0],
-        [0.0, f64::NEG_INFINITY, 0.0],
-    ] {
-        assert!(matches!(
-            tree.set_node_log_odds(x, y, z, 1.0),
-            Err(Error::OutOfBounds { .. })
-        ));
+    for [x, y, z] in [[1e9, 0.0, 0.0], [f64::NAN, 0.0, 0.0], [0.0, f64::NEG_INFINITY, 0.0]] {
+        assert!(matches!(tree.set_node_log_odds(x, y, z, 1.0), Err(Error::OutOfBounds { .. })));
         assert_eq!(tree.search(x, y, z), None);
     }
-    assert!(matches!(
-        tree.set_node_log_odds(0.0, 0.0, 0.0, f32::NAN),
-        Err(Error::InvalidLogOdds(_))
-    ));
+    assert!(matches!(tree.set_node_log_odds(0.0, 0.0, 0.0, f32::NAN), Err(Error::InvalidLogOdds(_))));
     for probability in [0.0, 1.0, -0.5, f64::NAN] {
-        assert!(matches!(
-            tree.set_prob_hit(probability),
-            Err(Error::InvalidProbability { .. })
-        ));
+        assert!(matches!(tree.set_prob_hit(probability), Err(Error::InvalidProbability { .. })));
         assert!(tree.set_occupancy_thres(probability).is_err());
     }
     assert_eq!(tree.size(), 0, "refused calls change nothing");

@@ -20,30 +20,17 @@ fn sim_structured_map_has_octomaps_numbers() {
 
     let started = Instant::now();
     let leaves = tree.leaves().unwrap();
-    eprintln!(
-        "leaves() of {} leaves took {:?}",
-        leaves.len(),
-        started.elapsed()
-    );
+    eprintln!("leaves() of {} leaves took {:?}", leaves.len(), started.elapsed());
     assert_eq!(leaves.len(), 138_477);
 
     // A .bt map holds only free and occupied leaves, at the clamping thresholds.
     let model = tree.sensor_model();
-    let occupied = leaves
-        .iter()
-        .filter(|leaf| leaf.occupancy() > model.occupancy_thres)
-        .count();
-    eprintln!(
-        "{occupied} occupied, {} free leaves",
-        leaves.len() - occupied
-    );
+    let occupied = leaves.iter().filter(|leaf| leaf.occupancy() > model.occupancy_thres).count();
+    eprintln!("{occupied} occupied, {} free leaves", leaves.len() - occupied);
     assert!(occupied > 0 && occupied < leaves.len());
     for leaf in &leaves {
-        let expected = if leaf.occupancy() > model.occupancy_thres {
-            model.clamping_thres_max
-        } else {
-            model.clamping_thres_min
-        };
+        let expected =
+            if leaf.occupancy() > model.occupancy_thres { model.clamping_thres_max } else { model.clamping_thres_min };
         approx::assert_abs_diff_eq!(leaf.occupancy(), expected, epsilon = 1e-6);
         assert!((leaf.size - 0.1 * f64::from(1u32 << (16 - leaf.depth))).abs() < 1e-6);
         assert_eq!(tree.search(leaf.x, leaf.y, leaf.z), Some(leaf.occupancy()));
@@ -70,11 +57,7 @@ fn sim_unstructured_map_reads() {
     assert_eq!(tree.resolution(), 0.1);
     assert_eq!(tree.size(), 113_283, "the node count in the file's header");
     assert_eq!(tree.leaves().unwrap().len(), tree.num_leaves());
-    eprintln!(
-        "sim_unstructured: {} nodes, {} leaves",
-        tree.size(),
-        tree.num_leaves()
-    );
+    eprintln!("sim_unstructured: {} nodes, {} leaves", tree.size(), tree.num_leaves());
 }
 
 #[test]

@@ -14,10 +14,7 @@ fn run_tool(tool: &str, args: &[&Path]) -> Option<Output> {
         Ok(output) => {
             eprintln!(
                 "$ {tool} {}\n  exit: {}\n  stdout: {:?}\n  stderr: {:?}",
-                args.iter()
-                    .map(|a| a.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(" "),
+                args.iter().map(|a| a.display().to_string()).collect::<Vec<_>>().join(" "),
                 output.status,
                 String::from_utf8_lossy(&output.stdout),
                 String::from_utf8_lossy(&output.stderr),
@@ -38,10 +35,7 @@ fn reported_kld(output: &Output) -> f64 {
     let stdout = String::from_utf8_lossy(&output.stdout);
     let stderr = String::from_utf8_lossy(&output.stderr);
     // It reports nodes missing from the second tree as errors but still prints a KLD.
-    assert!(
-        !stderr.contains("ERROR"),
-        "compare_octrees reported: {stderr}"
-    );
+    assert!(!stderr.contains("ERROR"), "compare_octrees reported: {stderr}");
     stdout
         .lines()
         .find_map(|line| line.trim().strip_prefix("KLD:"))
@@ -75,21 +69,13 @@ fn convert_octree_reads_our_bt_and_ot_files() {
         let found = converted.search(leaf.x, leaf.y, leaf.z).unwrap();
         approx::assert_abs_diff_eq!(found, leaf.occupancy(), epsilon = 1e-6);
     }
-    assert_eq!(
-        std::fs::read(&x_ot).unwrap(),
-        std::fs::read(&our_ot).unwrap(),
-        "x.ot == our.ot byte for byte"
-    );
+    assert_eq!(std::fs::read(&x_ot).unwrap(), std::fs::read(&our_ot).unwrap(), "x.ot == our.ot byte for byte");
 }
 
 #[test]
 fn compare_octrees_finds_no_difference_between_equal_trees() {
     let dir = tempfile::tempdir().unwrap();
-    let (our_bt, our_ot, x_ot) = (
-        dir.path().join("our.bt"),
-        dir.path().join("our.ot"),
-        dir.path().join("x.ot"),
-    );
+    let (our_bt, our_ot, x_ot) = (dir.path().join("our.bt"), dir.path().join("our.ot"), dir.path().join("x.ot"));
     let mut tree = common::sample_octree();
     tree.to_max_likelihood();
     tree.write_bt(&our_bt).unwrap();
@@ -122,8 +108,5 @@ fn convert_octree_reads_our_color_ot() {
     };
     assert!(output.status.success());
     assert!(String::from_utf8_lossy(&output.stderr).contains("ColorOcTree"));
-    assert_eq!(
-        std::fs::read(&copy_ot).unwrap(),
-        std::fs::read(&color_ot).unwrap()
-    );
+    assert_eq!(std::fs::read(&copy_ot).unwrap(), std::fs::read(&color_ot).unwrap());
 }

@@ -40,34 +40,16 @@ fn the_wall_is_occupied_the_rays_free_and_the_rest_unknown() {
         assert_abs_diff_eq!(occupancy, model.prob_miss, epsilon = 1e-6);
     }
     // Behind the wall, behind the sensor, beside the cone of rays, above it.
-    for [x, y, z] in [
-        [2.55, 0.05, 0.05],
-        [-1.0, 0.05, 0.05],
-        [0.05, 3.0, 0.05],
-        [1.0, 0.05, 2.0],
-    ] {
-        assert_eq!(
-            tree.search(x, y, z),
-            None,
-            "({x}, {y}, {z}) was never observed"
-        );
+    for [x, y, z] in [[2.55, 0.05, 0.05], [-1.0, 0.05, 0.05], [0.05, 3.0, 0.05], [1.0, 0.05, 2.0]] {
+        assert_eq!(tree.search(x, y, z), None, "({x}, {y}, {z}) was never observed");
     }
-    let occupied = tree
-        .leaves()
-        .unwrap()
-        .iter()
-        .filter(|leaf| leaf.occupancy() > 0.5)
-        .count();
+    let occupied = tree.leaves().unwrap().iter().filter(|leaf| leaf.occupancy() > 0.5).count();
     assert_eq!(occupied, wall().len());
 }
 
 #[test]
 fn the_sensor_model_sets_the_update() {
-    let model = SensorModel {
-        prob_hit: 0.9,
-        prob_miss: 0.2,
-        ..SensorModel::default()
-    };
+    let model = SensorModel { prob_hit: 0.9, prob_miss: 0.2, ..SensorModel::default() };
     let tree = scanned_wall(&model, None);
     let read_back = tree.sensor_model();
     assert_abs_diff_eq!(read_back.prob_hit, 0.9, epsilon = 1e-6);
@@ -84,11 +66,7 @@ fn repeated_scans_accumulate_log_odds_up_to_the_clamp() {
         tree.insert_point_cloud(&wall(), ORIGIN, None).unwrap();
         let expected_log_odds = (hit * f64::from(scans)).min((0.971_f64 / 0.029).ln());
         let expected = 1.0 / (1.0 + (-expected_log_odds).exp());
-        assert_abs_diff_eq!(
-            tree.search(2.05, 0.05, 0.05).unwrap(),
-            expected,
-            epsilon = 1e-5
-        );
+        assert_abs_diff_eq!(tree.search(2.05, 0.05, 0.05).unwrap(), expected, epsilon = 1e-5);
     }
 }
 
@@ -98,26 +76,16 @@ fn max_range_clears_space_but_marks_nothing_beyond_it() {
     assert!(tree.search(0.55, 0.05, 0.05).unwrap() < 0.5);
     assert_eq!(tree.search(1.55, 0.05, 0.05), None);
     assert_eq!(tree.search(2.05, 0.05, 0.05), None);
-    assert!(tree
-        .leaves()
-        .unwrap()
-        .iter()
-        .all(|leaf| leaf.occupancy() < 0.5));
+    assert!(tree.leaves().unwrap().iter().all(|leaf| leaf.occupancy() < 0.5));
 }
 
 #[test]
 fn non_finite_points_are_skipped_and_a_non_finite_origin_refused() {
     let mut tree = OcTree::new(0.1).unwrap();
-    let points = [
-        [f32::NAN, 0.0, 0.0],
-        [1.05, 0.05, 0.05],
-        [f32::INFINITY, 1.0, 1.0],
-    ];
+    let points = [[f32::NAN, 0.0, 0.0], [1.05, 0.05, 0.05], [f32::INFINITY, 1.0, 1.0]];
     tree.insert_point_cloud(&points, ORIGIN, None).unwrap();
     assert!(tree.search(1.05, 0.05, 0.05).unwrap() > 0.5);
 
-    let error = tree
-        .insert_point_cloud(&points, [f64::NAN, 0.0, 0.0], None)
-        .unwrap_err();
+    let error = tree.insert_point_cloud(&points, [f64::NAN, 0.0, 0.0], None).unwrap_err();
     assert!(matches!(error, Error::OutOfBounds { .. }), "{error}");
 }

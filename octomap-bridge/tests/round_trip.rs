@@ -36,29 +36,18 @@ fn ot_round_trip_keeps_pruned_leaves() {
     let mut tree = sample_octree();
     let leaves_before = tree.num_leaves();
     tree.prune();
-    assert_eq!(
-        tree.num_leaves(),
-        leaves_before - 7,
-        "eight free voxels merge into one"
-    );
+    assert_eq!(tree.num_leaves(), leaves_before - 7, "eight free voxels merge into one");
     tree.write_ot(&path).unwrap();
 
     let loaded = read_ot_octree(&path);
     let leaves = loaded.leaves().unwrap();
     assert_eq!(leaves, tree.leaves().unwrap());
-    let merged = leaves
-        .iter()
-        .find(|leaf| leaf.depth == 15)
-        .expect("a pruned leaf");
+    let merged = leaves.iter().find(|leaf| leaf.depth == 15).expect("a pruned leaf");
     assert!((merged.size - 0.2).abs() < 1e-9);
 
     let mut expanded = loaded;
     expanded.expand();
-    assert_eq!(
-        expanded.num_leaves(),
-        leaves_before,
-        "expand() undoes prune()"
-    );
+    assert_eq!(expanded.num_leaves(), leaves_before, "expand() undoes prune()");
 }
 
 #[test]
@@ -73,14 +62,8 @@ fn ot_written_after_lazy_updates_has_fresh_inner_nodes() {
     let bytes = std::fs::read(&path).unwrap();
     let body = bytes.windows(5).position(|w| w == b"data\n").unwrap() + 5;
     let root_log_odds = f32::from_le_bytes(bytes[body..body + 4].try_into().unwrap());
-    assert_eq!(
-        root_log_odds, 3.0,
-        "the root holds the maximum of its children"
-    );
-    assert_eq!(
-        read_ot_octree(&path).leaves().unwrap(),
-        tree.leaves().unwrap()
-    );
+    assert_eq!(root_log_odds, 3.0, "the root holds the maximum of its children");
+    assert_eq!(read_ot_octree(&path).leaves().unwrap(), tree.leaves().unwrap());
 }
 
 #[test]
@@ -116,21 +99,10 @@ fn bt_keeps_the_state_of_every_leaf() {
     let read = sorted_leaves(loaded.leaves().unwrap());
     assert_eq!(read.len(), written.len());
     for (before, after) in written.iter().zip(&read) {
-        assert_eq!(
-            (before.x, before.y, before.z, before.depth),
-            (after.x, after.y, after.z, after.depth)
-        );
+        assert_eq!((before.x, before.y, before.z, before.depth), (after.x, after.y, after.z, after.depth));
         let occupied = before.occupancy() > model.occupancy_thres;
-        assert_eq!(
-            after.occupancy() > model.occupancy_thres,
-            occupied,
-            "{before:?}"
-        );
-        let clamped = if occupied {
-            model.clamping_thres_max
-        } else {
-            model.clamping_thres_min
-        };
+        assert_eq!(after.occupancy() > model.occupancy_thres, occupied, "{before:?}");
+        let clamped = if occupied { model.clamping_thres_max } else { model.clamping_thres_min };
         approx::assert_abs_diff_eq!(after.occupancy(), clamped, epsilon = 1e-6);
     }
 }
@@ -143,15 +115,10 @@ fn a_scanned_tree_survives_both_formats() {
         .map(|i| {
             let azimuth = i as f32 * 0.0314;
             let elevation = (i % 40) as f32 * 0.02 - 0.4;
-            [
-                3.0 * azimuth.cos() * elevation.cos(),
-                3.0 * azimuth.sin() * elevation.cos(),
-                3.0 * elevation.sin(),
-            ]
+            [3.0 * azimuth.cos() * elevation.cos(), 3.0 * azimuth.sin() * elevation.cos(), 3.0 * elevation.sin()]
         })
         .collect();
-    tree.insert_point_cloud(&sphere, [0.0, 0.0, 0.0], None)
-        .unwrap();
+    tree.insert_point_cloud(&sphere, [0.0, 0.0, 0.0], None).unwrap();
     assert!(tree.num_leaves() > 1000);
 
     tree.write_ot(dir.path().join("scan.ot")).unwrap();
@@ -171,14 +138,8 @@ fn read_recognises_the_format_by_content() {
     // Misleading extensions on purpose.
     tree.write_bt(dir.path().join("binary.ot")).unwrap();
     tree.write_ot(dir.path().join("full.bt")).unwrap();
-    assert!(matches!(
-        AnyTree::read(dir.path().join("binary.ot")).unwrap(),
-        AnyTree::OcTree(_)
-    ));
-    assert!(matches!(
-        AnyTree::read(dir.path().join("full.bt")).unwrap(),
-        AnyTree::OcTree(_)
-    ));
+    assert!(matches!(AnyTree::read(dir.path().join("binary.ot")).unwrap(), AnyTree::OcTree(_)));
+    assert!(matches!(AnyTree::read(dir.path().join("full.bt")).unwrap(), AnyTree::OcTree(_)));
     assert!(OcTree::read_bt(dir.path().join("full.bt")).is_err());
     assert!(AnyTree::read_ot(dir.path().join("binary.ot")).is_err());
 }

@@ -39,11 +39,7 @@ impl RoughnessParams {
 ///
 /// `normals` must be computed on the same grid as `elevation`; cells whose
 /// normal is unknown get an unknown roughness.
-pub fn roughness(
-    elevation: &GridLayer,
-    normals: &NormalField,
-    estimation_radius: f64,
-) -> GridLayer {
+pub fn roughness(elevation: &GridLayer, normals: &NormalField, estimation_radius: f64) -> GridLayer {
     let geometry = *elevation.geometry();
     let circle = CircleOffsets::new(estimation_radius, geometry.resolution());
     let heights = elevation.values();
@@ -81,9 +77,7 @@ pub fn plane_residual_std(points: &[[f64; 3]], normal: [f64; 3]) -> f64 {
     let sum_sq: f64 = points
         .iter()
         .map(|p| {
-            let d = (p[0] - mean[0]) * normal[0]
-                + (p[1] - mean[1]) * normal[1]
-                + (p[2] - mean[2]) * normal[2];
+            let d = (p[0] - mean[0]) * normal[0] + (p[1] - mean[1]) * normal[1] + (p[2] - mean[2]) * normal[2];
             d * d
         })
         .sum();
@@ -92,10 +86,6 @@ pub fn plane_residual_std(points: &[[f64; 3]], normal: [f64; 3]) -> f64 {
 
 /// Roughness score per cell.
 pub fn roughness_score(roughness: &GridLayer, params: &RoughnessParams) -> GridLayer {
-    let values = roughness
-        .values()
-        .iter()
-        .map(|&r| critical_score(r, params.critical_value))
-        .collect();
+    let values = roughness.values().iter().map(|&r| critical_score(r, params.critical_value)).collect();
     GridLayer::from_sized(*roughness.geometry(), values)
 }

@@ -41,10 +41,6 @@ pub fn slope_angle(normals: &NormalField) -> GridLayer {
 
 /// Slope score per cell from the slope angle.
 pub fn slope_score(angle: &GridLayer, params: &SlopeParams) -> GridLayer {
-    let values = angle
-        .values()
-        .iter()
-        .map(|&a| critical_score(a, params.critical_value))
-        .collect();
+    let values = angle.values().iter().map(|&a| critical_score(a, params.critical_value)).collect();
     GridLayer::from_sized(*angle.geometry(), values)
 }

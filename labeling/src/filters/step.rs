@@ -107,10 +107,6 @@ pub fn step_heights(elevation: &GridLayer, params: &StepParams) -> StepHeights {
 
 /// Step score per cell from the step height.
 pub fn step_score(step_height: &GridLayer, params: &StepParams) -> GridLayer {
-    let values = step_height
-        .values()
-        .iter()
-        .map(|&h| critical_score(h, params.critical_value))
-        .collect();
+    let values = step_height.values().iter().map(|&h| critical_score(h, params.critical_value)).collect();
     GridLayer::from_sized(*step_height.geometry(), values)
 }

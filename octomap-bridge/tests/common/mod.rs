@@ -8,17 +8,11 @@ use octomap_bridge::{ColorOcTree, Leaf, OcTree};
 /// A file of the shared la3dm simulation data, or `None` (with a message saying why the
 /// test is skipped) in a checkout without `../shared`.
 pub fn shared_la3dm_map(scene: &str) -> Option<PathBuf> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/data/la3dm-sim")
-        .join(scene)
-        .join("map.bt");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/la3dm-sim").join(scene).join("map.bt");
     if path.is_file() {
         Some(path)
     } else {
-        eprintln!(
-            "skipping: shared test data {} is absent (see ../shared/data/README.md)",
-            path.display()
-        );
+        eprintln!("skipping: shared test data {} is absent (see ../shared/data/README.md)", path.display());
         None
     }
 }
@@ -35,10 +29,7 @@ pub fn sample_log_odds() -> Vec<([f64; 3], f32)> {
                 2 => 0.85,
                 _ => -0.4,
             };
-            cells.push((
-                [0.05 + 0.1 * f64::from(i), 0.05 + 0.1 * f64::from(j), 0.25],
-                log_odds,
-            ));
+            cells.push(([0.05 + 0.1 * f64::from(i), 0.05 + 0.1 * f64::from(j), 0.25], log_odds));
         }
     }
     // Eight voxels filling one 0.2 m cube, all free: prune() merges them.
@@ -66,8 +57,7 @@ pub fn sample_color_octree() -> ColorOcTree {
     for (index, ([x, y, z], log_odds)) in sample_log_odds().into_iter().enumerate() {
         tree.set_node_log_odds(x, y, z, log_odds).unwrap();
         let shade = (index * 9) as u8;
-        tree.set_node_color(x, y, z, [shade, 255 - shade, 17])
-            .unwrap();
+        tree.set_node_color(x, y, z, [shade, 255 - shade, 17]).unwrap();
     }
     tree.update_inner_occupancy();
     tree
@@ -76,10 +66,6 @@ pub fn sample_color_octree() -> ColorOcTree {
 /// Leaves sorted by position, for comparing trees whose traversal order may differ.
 pub fn sorted_leaves(leaves: Vec<Leaf>) -> Vec<Leaf> {
     let mut leaves = leaves;
-    leaves.sort_by(|a, b| {
-        (a.x, a.y, a.z, a.depth)
-            .partial_cmp(&(b.x, b.y, b.z, b.depth))
-            .unwrap()
-    });
+    leaves.sort_by(|a, b| (a.x, a.y, a.z, a.depth).partial_cmp(&(b.x, b.y, b.z, b.depth)).unwrap());
     leaves
 }

@@ -1,8 +1,7 @@
 //! The occupancy layer as a map plugin.
 
 use mlmap_core::{
-    CellValue, Compat, IntegrateReport, Layer, LayerGrid, MapError, Posterior, PreparedScan,
-    Result, UpdateContext,
+    CellValue, Compat, IntegrateReport, Layer, LayerGrid, MapError, Posterior, PreparedScan, Result, UpdateContext,
 };
 
 use crate::params::OccupancyParams;
@@ -19,11 +18,7 @@ pub struct OccupancyLayer {
 impl OccupancyLayer {
     pub fn new(name: &str, params: OccupancyParams, compat: Compat) -> Result<Self> {
         params.validate().map_err(|r| MapError::layer(name, r))?;
-        Ok(OccupancyLayer {
-            name: name.to_string(),
-            params,
-            compat,
-        })
+        Ok(OccupancyLayer { name: name.to_string(), params, compat })
     }
 }
 
@@ -49,21 +44,14 @@ impl Layer for OccupancyLayer {
     }
 
     fn posterior<'s>(&self, stats: &'s [f32]) -> Posterior<'s> {
-        Posterior::Beta {
-            a: self.params.prior_a + stats[0],
-            b: self.params.prior_b + stats[1],
-        }
+        Posterior::Beta { a: self.params.prior_a + stats[0], b: self.params.prior_b + stats[1] }
     }
 
     fn value(&self, stats: Option<&[f32]>) -> CellValue {
         match stats {
             None => CellValue::unknown(),
             // la3dm: cells of an allocated block keep the prior and are judged by it, as in LA3DM.
-            Some(e) => occupancy_value(
-                e,
-                &self.params,
-                self.compat == Compat::La3dm || e[0] + e[1] > 0.0,
-            ),
+            Some(e) => occupancy_value(e, &self.params, self.compat == Compat::La3dm || e[0] + e[1] > 0.0),
         }
     }
 

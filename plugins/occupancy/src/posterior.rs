@@ -25,13 +25,7 @@ pub fn occupancy_value(evidence: &[f32], params: &OccupancyParams, known: bool) 
     } else {
         CellState::Unknown
     };
-    CellValue {
-        state,
-        class: None,
-        probabilities: None,
-        p: Some(p),
-        variance: Some(var),
-    }
+    CellValue { state, class: None, probabilities: None, p: Some(p), variance: Some(var) }
 }
 
 #[cfg(test)]
@@ -40,32 +34,12 @@ mod tests {
 
     #[test]
     fn thresholds_decide_the_state() {
-        let params = OccupancyParams {
-            var_thresh: 100.0,
-            prior_a: 0.001,
-            prior_b: 0.001,
-            ..Default::default()
-        };
-        assert_eq!(
-            occupancy_value(&[2.0, 0.1], &params, true).state,
-            CellState::Occupied
-        );
-        assert_eq!(
-            occupancy_value(&[0.1, 2.0], &params, true).state,
-            CellState::Free
-        );
-        assert_eq!(
-            occupancy_value(&[1.0, 1.0], &params, true).state,
-            CellState::Unknown
-        );
-        let strict = OccupancyParams {
-            var_thresh: 0.01,
-            ..params
-        };
-        assert_eq!(
-            occupancy_value(&[2.0, 0.1], &strict, true).state,
-            CellState::Unknown
-        );
+        let params = OccupancyParams { var_thresh: 100.0, prior_a: 0.001, prior_b: 0.001, ..Default::default() };
+        assert_eq!(occupancy_value(&[2.0, 0.1], &params, true).state, CellState::Occupied);
+        assert_eq!(occupancy_value(&[0.1, 2.0], &params, true).state, CellState::Free);
+        assert_eq!(occupancy_value(&[1.0, 1.0], &params, true).state, CellState::Unknown);
+        let strict = OccupancyParams { var_thresh: 0.01, ..params };
+        assert_eq!(occupancy_value(&[2.0, 0.1], &strict, true).state, CellState::Unknown);
         let (m, v) = beta_mean_variance(2.0, 3.0);
         assert!((m - 0.4).abs() < 1e-7 && (v - 0.04).abs() < 1e-7);
     }

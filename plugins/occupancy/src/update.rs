@@ -4,24 +4,14 @@ use mlmap_core::{integrate, Compat, IntegrateReport, LayerGrid, Support, UpdateC
 
 pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid) -> IntegrateReport {
     let scan = ctx.scan;
-    let mut positions: Vec<[f32; 3]> = scan
-        .in_range_hits()
-        .map(|i| scan.hits.positions[i])
-        .collect();
+    let mut positions: Vec<[f32; 3]> = scan.in_range_hits().map(|i| scan.hits.positions[i]).collect();
     let hits = positions.len();
     positions.extend_from_slice(&scan.free);
     let support = match ctx.compat {
         Compat::Exact => Support::Exact,
         Compat::La3dm => Support::La3dm,
     };
-    integrate(
-        grid,
-        ctx.geometry,
-        ctx.kernel,
-        support,
-        &positions,
-        |stats, i, k| {
-            stats[usize::from(i >= hits)] += k;
-        },
-    )
+    integrate(grid, ctx.geometry, ctx.kernel, support, &positions, |stats, i, k| {
+        stats[usize::from(i >= hits)] += k;
+    })
 }

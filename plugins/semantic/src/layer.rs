@@ -1,8 +1,8 @@
 //! The semantic layer as a map plugin.
 
 use mlmap_core::{
-    CellValue, Compat, IntegrateReport, Layer, LayerGrid, MapError, Posterior, PreparedScan,
-    Result, UpdateContext,
+    CellState, CellValue, Compat, IntegrateReport, Layer, LayerGrid, MapError, Posterior, PreparedScan, Result,
+    UpdateContext,
 };
 
 use crate::params::SemanticParams;
@@ -19,11 +19,7 @@ pub struct SemanticLayer {
 impl SemanticLayer {
     pub fn new(name: &str, params: SemanticParams, compat: Compat) -> Result<Self> {
         params.validate().map_err(|r| MapError::layer(name, r))?;
-        Ok(SemanticLayer {
-            name: name.to_string(),
-            params,
-            compat,
-        })
+        Ok(SemanticLayer { name: name.to_string(), params, compat })
     }
 
     pub fn params_typed(&self) -> &SemanticParams {
@@ -48,18 +44,11 @@ impl Layer for SemanticLayer {
         let Some(labels) = &scan.hits.labels else {
             return Err(MapError::BadScan {
                 scan: scan.sequence,
-                reason: format!(
-                    "layer `{}` needs per-point labels and the scan has none",
-                    self.name
-                ),
+                reason: format!("layer `{}` needs per-point labels and the scan has none", self.name),
             });
         };
         if compat == Compat::Exact {
-            if let Some((i, l)) = labels
-                .iter()
-                .enumerate()
-                .find(|(_, &l)| l as usize >= self.params.num_class)
-            {
+            if let Some((i, l)) = labels.iter().enumerate().find(|(_, &l)| l as usize >= self.params.num_class) {
                 return Err(MapError::BadScan {
                     scan: scan.sequence,
                     reason: format!(
@@ -77,21 +66,36 @@ impl Layer for SemanticLayer {
     }
 
     fn posterior<'s>(&self, stats: &'s [f32]) -> Posterior<'s> {
-        Posterior::Categorical {
-            evidence: stats,
-            prior: self.params.prior,
-        }
+        Posterior::Categorical { evidence: stats, prior: self.params.prior }
     }
 
     fn value(&self, stats: Option<&[f32]>) -> CellValue {
         match stats {
             None => CellValue::unknown(),
             // la3dm: the original updates every cell of a touched block, so all are known.
-            Some(e) => dirichlet_value(
-                e,
-                self.params.prior,
-                self.compat == Compat::La3dm || e.iter().any(|&v| v > 0.0),
-            ),
+            Some(e) => {
+                dirichlet_value(e, self.params.prior, self.compat == Compat::La3dm || e.iter().any(|&v| v > 0.0))
+            }
+        }
+    }
+
+    fn state(&self, stats: Option<&[f32]>) -> CellState {
+        let Some(e) = stats else { return CellState::Unknown };
+        if self.compat == Compat::Exact && !e.iter().any(|&v| v > 0.0) {
+            return CellState::Unknown;
+        }
+        // The same argmax as `dirichlet_value` (ties to the first class, prior added).
+        let prior = self.params.prior;
+        let mut best = 0;
+        for (c, &v) in e.iter().enumerate() {
+            if v + prior > e[best] + prior {
+                best = c;
+            }
+        }
+        if best == 0 {
+            CellState::Free
+        } else {
+            CellState::Occupied
         }
     }
 

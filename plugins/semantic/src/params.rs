@@ -15,20 +15,13 @@ pub struct SemanticParams {
 impl SemanticParams {
     pub fn validate(&self) -> Result<(), String> {
         if self.num_class < 2 {
-            return Err(format!(
-                "num_class must be at least 2 (class 0 is free), got {}",
-                self.num_class
-            ));
+            return Err(format!("num_class must be at least 2 (class 0 is free), got {}", self.num_class));
         }
         if !(self.prior.is_finite() && self.prior > 0.0) {
             return Err(format!("prior must be positive, got {}", self.prior));
         }
         if !self.class_names.is_empty() && self.class_names.len() != self.num_class {
-            return Err(format!(
-                "{} class names for num_class {}",
-                self.class_names.len(),
-                self.num_class
-            ));
+            return Err(format!("{} class names for num_class {}", self.class_names.len(), self.num_class));
         }
         Ok(())
     }

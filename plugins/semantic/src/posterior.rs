@@ -9,20 +9,17 @@ pub fn dirichlet_value(evidence: &[f32], prior: f32, known: bool) -> CellValue {
         return CellValue::unknown();
     }
     let total: f32 = evidence.iter().map(|e| e + prior).sum();
-    let probabilities: Vec<f32> = evidence.iter().map(|e| (e + prior) / total).collect();
+    // argmax over the concentrations (ties to the first class), as `SemanticLayer::state`.
     let mut class = 0;
-    for (c, &p) in probabilities.iter().enumerate() {
-        if p > probabilities[class] {
+    for (c, &e) in evidence.iter().enumerate() {
+        if e + prior > evidence[class] + prior {
             class = c;
         }
     }
+    let probabilities: Vec<f32> = evidence.iter().map(|e| (e + prior) / total).collect();
     let p = probabilities[class];
     CellValue {
-        state: if class == 0 {
-            CellState::Free
-        } else {
-            CellState::Occupied
-        },
+        state: if class == 0 { CellState::Free } else { CellState::Occupied },
         class: Some(class as u32),
         p: Some(p),
         variance: Some(p * (1.0 - p) / (total + 1.0)),
@@ -43,9 +40,6 @@ mod tests {
         let p = v.probabilities.unwrap();
         assert!((p[1] - 4.0 / 9.0).abs() < 1e-6);
         assert!((v.variance.unwrap() - (4.0 / 9.0) * (5.0 / 9.0) / 10.0).abs() < 1e-6);
-        assert_eq!(
-            dirichlet_value(&[1.0], 1.0, false).state,
-            CellState::Unknown
-        );
+        assert_eq!(dirichlet_value(&[1.0], 1.0, false).state, CellState::Unknown);
     }
 }

@@ -1,0 +1,79 @@
+//! The Gaussian layer as a map plugin.
+
+use mlmap_core::{
+    CellState, CellValue, Compat, IntegrateReport, Layer, LayerGrid, MapError, Posterior, PreparedScan, Result,
+    UpdateContext,
+};
+
+use crate::params::GaussianParams;
+use crate::posterior::gaussian_mean_variance;
+use crate::update::fold;
+
+/// A named scalar field.
+pub struct GaussianLayer {
+    name: String,
+    params: GaussianParams,
+    compat: Compat,
+}
+
+impl GaussianLayer {
+    pub fn new(name: &str, params: GaussianParams, compat: Compat) -> Result<Self> {
+        params.validate().map_err(|r| MapError::layer(name, r))?;
+        Ok(GaussianLayer { name: name.to_string(), params, compat })
+    }
+}
+
+impl Layer for GaussianLayer {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn kind(&self) -> &'static str {
+        "gaussian"
+    }
+
+    fn channels(&self) -> usize {
+        2
+    }
+
+    fn check(&self, scan: &PreparedScan, _compat: Compat) -> Result<()> {
+        if let Some(v) = scan.hits.fields.get(&self.params.field) {
+            if v.iter().any(|x| x.is_infinite()) {
+                return Err(MapError::BadScan {
+                    scan: scan.sequence,
+                    reason: format!("field `{}` has infinite values (layer `{}`)", self.params.field, self.name),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn update(&self, ctx: &UpdateContext, grid: &mut LayerGrid) -> Result<IntegrateReport> {
+        Ok(fold(ctx, grid, &self.params.field))
+    }
+
+    fn posterior<'s>(&self, stats: &'s [f32]) -> Posterior<'s> {
+        let (mean, variance) = gaussian_mean_variance(stats, &self.params);
+        Posterior::Gaussian { mean, variance }
+    }
+
+    fn value(&self, stats: Option<&[f32]>) -> CellValue {
+        match stats {
+            Some(s) if self.compat == Compat::La3dm || s[0] > 0.0 => {
+                let (mean, variance) = gaussian_mean_variance(s, &self.params);
+                CellValue {
+                    state: CellState::Observed,
+                    class: None,
+                    probabilities: None,
+                    p: Some(mean),
+                    variance: Some(variance),
+                }
+            }
+            _ => CellValue::unknown(),
+        }
+    }
+
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(&self.params).expect("params serialise")
+    }
+}

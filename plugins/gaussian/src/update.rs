@@ -1,0 +1,18 @@
+//! One scan's evidence: in-range hits whose field value is finite.
+
+use mlmap_core::{integrate, Compat, IntegrateReport, LayerGrid, Support, UpdateContext};
+
+pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid, field: &str) -> IntegrateReport {
+    let scan = ctx.scan;
+    let Some(values) = scan.hits.fields.get(field) else { return IntegrateReport::default() };
+    let (positions, f): (Vec<[f32; 3]>, Vec<f32>) =
+        scan.in_range_hits().filter(|&i| values[i].is_finite()).map(|i| (scan.hits.positions[i], values[i])).unzip();
+    let support = match ctx.compat {
+        Compat::Exact => Support::Exact,
+        Compat::La3dm => Support::La3dm,
+    };
+    integrate(grid, ctx.geometry, ctx.kernel, support, &positions, |stats, i, k| {
+        stats[0] += k;
+        stats[1] += k * f[i];
+    })
+}

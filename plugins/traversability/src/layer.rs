@@ -1,0 +1,94 @@
+//! The traversability layer as a map plugin.
+
+use mlmap_core::{
+    CellState, CellValue, Compat, IntegrateReport, Layer, LayerGrid, MapError, Posterior, PreparedScan, Result,
+    UpdateContext,
+};
+
+use crate::params::{Source, TraversabilityParams};
+use crate::update::fold;
+
+/// Beta traversability layer.
+pub struct TraversabilityLayer {
+    name: String,
+    params: TraversabilityParams,
+    compat: Compat,
+}
+
+impl TraversabilityLayer {
+    pub fn new(name: &str, params: TraversabilityParams, compat: Compat) -> Result<Self> {
+        params.validate().map_err(|r| MapError::layer(name, r))?;
+        Ok(TraversabilityLayer { name: name.to_string(), params, compat })
+    }
+
+    fn known(&self, stats: &[f32]) -> bool {
+        self.compat == Compat::La3dm || stats[0] + stats[1] > 0.0
+    }
+}
+
+impl Layer for TraversabilityLayer {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn kind(&self) -> &'static str {
+        "traversability"
+    }
+
+    fn reads(&self) -> Vec<String> {
+        self.params.reads()
+    }
+
+    fn channels(&self) -> usize {
+        2
+    }
+
+    fn check(&self, scan: &PreparedScan, _compat: Compat) -> Result<()> {
+        let wants_network = self.params.sources.iter().any(|s| matches!(s, Source::Network));
+        if let (true, Some(t)) = (wants_network, &scan.hits.traversability) {
+            if let Some(v) = t.iter().find(|v| v.is_finite() && !(0.0..=1.0).contains(*v)) {
+                return Err(MapError::BadScan {
+                    scan: scan.sequence,
+                    reason: format!("traversability {v} is outside [0, 1] (layer `{}`)", self.name),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn update(&self, ctx: &UpdateContext, grid: &mut LayerGrid) -> Result<IntegrateReport> {
+        fold(ctx, grid, &self.name, &self.params.sources)
+    }
+
+    fn posterior<'s>(&self, stats: &'s [f32]) -> Posterior<'s> {
+        Posterior::Beta { a: self.params.prior_a + stats[0], b: self.params.prior_b + stats[1] }
+    }
+
+    fn value(&self, stats: Option<&[f32]>) -> CellValue {
+        match stats {
+            Some(s) if self.known(s) => {
+                let (a, b) = (self.params.prior_a + s[0], self.params.prior_b + s[1]);
+                let t = a + b;
+                CellValue {
+                    state: CellState::Observed,
+                    class: None,
+                    probabilities: None,
+                    p: Some(a / t),
+                    variance: Some(a * b / (t * t * (t + 1.0))),
+                }
+            }
+            _ => CellValue::unknown(),
+        }
+    }
+
+    fn state(&self, stats: Option<&[f32]>) -> CellState {
+        match stats {
+            Some(s) if self.known(s) => CellState::Observed,
+            _ => CellState::Unknown,
+        }
+    }
+
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(&self.params).expect("params serialise")
+    }
+}

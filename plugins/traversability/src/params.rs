@@ -1,0 +1,72 @@
+//! Parameters of the traversability layer and its evidence sources.
+
+use serde::{Deserialize, Serialize};
+
+/// How a posterior-derived probability becomes a measurement.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Coupling {
+    /// A Bernoulli draw from a seeded RNG (the paper).
+    #[default]
+    Sample,
+    /// The probability itself, as a soft measurement (no sampling noise).
+    Expected,
+}
+
+/// One source of traversability evidence.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "source", rename_all = "lowercase")]
+pub enum Source {
+    /// The scan's per-point traversability channel.
+    Network,
+    /// The posterior of a semantic layer, reduced with class sets.
+    Semantic { layer: String, traversable: Vec<u32>, untraversable: Vec<u32>, coupling: Coupling },
+    /// The probability that a Gaussian layer's mean lies in `[low, high]`.
+    Gaussian { layer: String, low: f32, high: f32, coupling: Coupling },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TraversabilityParams {
+    pub prior_a: f32,
+    pub prior_b: f32,
+    pub sources: Vec<Source>,
+}
+
+impl TraversabilityParams {
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.prior_a > 0.0 && self.prior_b > 0.0) {
+            return Err("prior_A and prior_B must be positive".into());
+        }
+        if self.sources.is_empty() {
+            return Err("needs at least one evidence source (network, semantic, gaussian)".into());
+        }
+        for s in &self.sources {
+            match s {
+                Source::Semantic { traversable, untraversable, .. } => {
+                    if traversable.is_empty() && untraversable.is_empty() {
+                        return Err("a semantic source needs traversable or untraversable classes".into());
+                    }
+                    if let Some(c) = traversable.iter().find(|c| untraversable.contains(c)) {
+                        return Err(format!("class {c} is both traversable and untraversable"));
+                    }
+                }
+                Source::Gaussian { low, high, .. } if !(low <= high) => {
+                    return Err(format!("gaussian source interval [{low}, {high}] is empty"));
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// Layers the sources read.
+    pub fn reads(&self) -> Vec<String> {
+        self.sources
+            .iter()
+            .filter_map(|s| match s {
+                Source::Semantic { layer, .. } | Source::Gaussian { layer, .. } => Some(layer.clone()),
+                Source::Network => None,
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,186 @@
+//! One scan's traversability evidence.
+//!
+//! `exact`: the training points are the in-range hits; every source adds one
+//! (soft) measurement per point, the semantic and Gaussian ones read at the
+//! point's cell after this scan's update of those layers.
+//! `la3dm`: the original sequence — pseudo-labels drawn for every raw point in
+//! an OCCUPIED semantic cell, voxel-downsampled by majority, one Beta update;
+//! then the network labels (majority per voxel, no range limit, no free
+//! samples), a second Beta update.
+
+use mlmap_core::normal::probability_in_interval;
+use mlmap_core::rng::stream_id;
+use mlmap_core::voxel::{downsample, PointCloud};
+use mlmap_core::{
+    integrate, CellState, Compat, IntegrateReport, LayerGrid, LayerView, Posterior, Result, Support, UpdateContext,
+};
+use rayon::prelude::*;
+
+use crate::params::{Coupling, Source};
+use crate::pseudo::{beta_mode, measurement, semantic_beta};
+
+/// Probability of "traversable" that a posterior-reading source gives at `p`, if its cell is usable.
+fn source_probability(source: &Source, view: &LayerView, p: [f32; 3]) -> Option<f32> {
+    let stats = view.stats_at(p)?;
+    match (source, view.layer.posterior(stats)) {
+        (Source::Semantic { traversable, untraversable, .. }, Posterior::Categorical { evidence, prior }) => {
+            // Only cells the semantic layer calls OCCUPIED carry class information.
+            if view.layer.state(Some(stats)) != CellState::Occupied {
+                return None;
+            }
+            let (a, b) = semantic_beta(evidence, prior, traversable, untraversable);
+            Some(beta_mode(a, b))
+        }
+        (Source::Gaussian { low, high, .. }, Posterior::Gaussian { mean, variance }) => {
+            if !view.layer.state(Some(stats)).is_known() {
+                return None;
+            }
+            Some(probability_in_interval(mean, variance, *low, *high))
+        }
+        _ => None,
+    }
+}
+
+fn coupling_of(source: &Source) -> Coupling {
+    match source {
+        Source::Semantic { coupling, .. } | Source::Gaussian { coupling, .. } => *coupling,
+        Source::Network => Coupling::Expected,
+    }
+}
+
+/// Folds `(positions, traversable measurements, measurement counts)` into the grid.
+fn fold_measurements(
+    ctx: &UpdateContext,
+    grid: &mut LayerGrid,
+    support: Support,
+    positions: &[[f32; 3]],
+    y: &[f32],
+    n: &[f32],
+) -> IntegrateReport {
+    integrate(grid, ctx.geometry, ctx.kernel, support, positions, |stats, i, k| {
+        stats[0] += k * y[i];
+        stats[1] += k * (n[i] - y[i]);
+    })
+}
+
+pub fn fold_exact(
+    ctx: &UpdateContext,
+    grid: &mut LayerGrid,
+    name: &str,
+    sources: &[Source],
+) -> Result<IntegrateReport> {
+    let scan = ctx.scan;
+    let network = scan.hits.traversability.as_deref();
+    let hits: Vec<usize> = scan.in_range_hits().collect();
+    let mut views = ctx.inputs.iter();
+    let readers: Vec<Option<&LayerView>> =
+        sources.iter().map(|s| if matches!(s, Source::Network) { None } else { views.next() }).collect();
+    let base = stream_id(name);
+    let measured: Vec<Option<([f32; 3], f32, f32)>> = hits
+        .par_iter()
+        .map(|&i| {
+            let p = scan.hits.positions[i];
+            let (mut y, mut n) = (0.0f32, 0.0f32);
+            for (s, (source, view)) in sources.iter().zip(&readers).enumerate() {
+                let prob = match (source, view) {
+                    (Source::Network, _) => network.map(|t| t[i]).filter(|v| v.is_finite()),
+                    (_, Some(v)) => source_probability(source, v, p),
+                    _ => None,
+                };
+                if let Some(prob) = prob {
+                    let sample = coupling_of(source) == Coupling::Sample && !matches!(source, Source::Network);
+                    y += measurement(prob, sample, ctx.seed, base ^ s as u64, scan.sequence, i as u64);
+                    n += 1.0;
+                }
+            }
+            (n > 0.0).then_some((p, y, n))
+        })
+        .collect();
+    let (mut positions, mut ys, mut ns) = (Vec::new(), Vec::new(), Vec::new());
+    for (p, y, n) in measured.into_iter().flatten() {
+        positions.push(p);
+        ys.push(y);
+        ns.push(n);
+    }
+    Ok(fold_measurements(ctx, grid, Support::Exact, &positions, &ys, &ns))
+}
+
+/// Majority of 0/1 labels per voxel (ties to 0, the smaller id) from their mean.
+fn binarize(mean: f32) -> f32 {
+    if mean > 0.5 {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+pub fn fold_la3dm(
+    ctx: &UpdateContext,
+    grid: &mut LayerGrid,
+    name: &str,
+    sources: &[Source],
+) -> Result<IntegrateReport> {
+    let scan = ctx.scan;
+    let mut report = IntegrateReport::default();
+    let mut add = |r: IntegrateReport| {
+        report.pairs += r.pairs;
+        report.blocks_touched += r.blocks_touched;
+        report.blocks_created += r.blocks_created;
+    };
+    let mut views = ctx.inputs.iter();
+    for (s, source) in sources.iter().enumerate() {
+        match source {
+            Source::Network => {
+                let Some(t) = scan.hits.traversability.as_deref() else { continue };
+                let (positions, y): (Vec<[f32; 3]>, Vec<f32>) = scan
+                    .hits
+                    .positions
+                    .iter()
+                    .zip(t)
+                    .filter(|(_, v)| v.is_finite())
+                    .map(|(p, &v)| (*p, binarize(v)))
+                    .unzip();
+                let n = vec![1.0; y.len()];
+                add(fold_measurements(ctx, grid, Support::La3dm, &positions, &y, &n));
+            }
+            _ => {
+                let Some(view) = views.next() else { continue };
+                let stream = stream_id(name) ^ s as u64;
+                let drawn: Vec<Option<([f32; 3], f32)>> = scan
+                    .raw_positions
+                    .par_iter()
+                    .enumerate()
+                    .map(|(j, &p)| {
+                        source_probability(source, view, p).map(|prob| {
+                            (
+                                p,
+                                measurement(
+                                    prob,
+                                    coupling_of(source) == Coupling::Sample,
+                                    ctx.seed,
+                                    stream,
+                                    scan.sequence,
+                                    j as u64,
+                                ),
+                            )
+                        })
+                    })
+                    .collect();
+                let (positions, labels): (Vec<[f32; 3]>, Vec<f32>) = drawn.into_iter().flatten().unzip();
+                let cloud = PointCloud { positions, traversability: Some(labels), ..Default::default() };
+                let down = downsample(&cloud, ctx.prepare.ds_resolution)?.cloud;
+                let y: Vec<f32> = down.traversability.unwrap_or_default().into_iter().map(binarize).collect();
+                let n = vec![1.0; y.len()];
+                add(fold_measurements(ctx, grid, Support::La3dm, &down.positions, &y, &n));
+            }
+        }
+    }
+    Ok(report)
+}
+
+pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid, name: &str, sources: &[Source]) -> Result<IntegrateReport> {
+    match ctx.compat {
+        Compat::Exact => fold_exact(ctx, grid, name, sources),
+        Compat::La3dm => fold_la3dm(ctx, grid, name, sources),
+    }
+}
