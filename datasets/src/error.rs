@@ -19,106 +19,55 @@ pub enum DatasetError {
 
     /// A text line that does not parse (PCD header, YAML, ...).
     #[error("{}:{line}: {message}", path.display())]
-    Syntax {
-        path: PathBuf,
-        line: usize,
-        message: String,
-    },
+    Syntax { path: PathBuf, line: usize, message: String },
 
     #[error("{}: PCD header has no {keyword} line", path.display())]
-    MissingHeaderField {
-        path: PathBuf,
-        keyword: &'static str,
-    },
+    MissingHeaderField { path: PathBuf, keyword: &'static str },
 
     #[error(
         "{}:{line}: unknown DATA kind `{kind}` (expected ascii, binary or binary_compressed)",
         path.display()
     )]
-    UnknownDataKind {
-        path: PathBuf,
-        line: usize,
-        kind: String,
-    },
+    UnknownDataKind { path: PathBuf, line: usize, kind: String },
 
     #[error("{}:{line}: expected {expected} values, found {found}", path.display())]
-    TokenCount {
-        path: PathBuf,
-        line: usize,
-        expected: usize,
-        found: usize,
-    },
+    TokenCount { path: PathBuf, line: usize, expected: usize, found: usize },
 
     #[error("{}:{line}: `{token}` is not a number", path.display())]
-    NotANumber {
-        path: PathBuf,
-        line: usize,
-        token: String,
-    },
+    NotANumber { path: PathBuf, line: usize, token: String },
 
     #[error("{}: ASCII data has {found} point rows, the header declares {expected}", path.display())]
-    MissingRows {
-        path: PathBuf,
-        expected: usize,
-        found: usize,
-    },
+    MissingRows { path: PathBuf, expected: usize, found: usize },
 
     #[error("{}: {what} needs {expected} bytes, the file has {actual}", path.display())]
-    Truncated {
-        path: PathBuf,
-        what: &'static str,
-        expected: u64,
-        actual: u64,
-    },
+    Truncated { path: PathBuf, what: &'static str, expected: u64, actual: u64 },
 
     #[error(
         "{}: {what} is {size} bytes, not a multiple of the {record}-byte record",
         path.display()
     )]
-    SizeNotMultiple {
-        path: PathBuf,
-        what: &'static str,
-        size: u64,
-        record: u64,
-    },
+    SizeNotMultiple { path: PathBuf, what: &'static str, size: u64, record: u64 },
 
     #[error("{}: binary_compressed data is corrupt: {message}", path.display())]
     Decompression { path: PathBuf, message: String },
 
     #[error("{}: point {point} has label {value}, not an integer in 0..=4294967295", path.display())]
-    BadLabel {
-        path: PathBuf,
-        point: usize,
-        value: f64,
-    },
+    BadLabel { path: PathBuf, point: usize, value: f64 },
 
     #[error("{}: {labels} labels for {points} points", path.display())]
-    LabelCount {
-        path: PathBuf,
-        labels: usize,
-        points: usize,
-    },
+    LabelCount { path: PathBuf, labels: usize, points: usize },
 
     #[error(
         "{}: scan {scan} needs pose line {line}, the file has {available} lines",
         path.display()
     )]
-    MissingPose {
-        path: PathBuf,
-        scan: usize,
-        line: usize,
-        available: usize,
-    },
+    MissingPose { path: PathBuf, scan: usize, line: usize, available: usize },
 
     #[error("{}: no `{key}` line", path.display())]
     MissingEntry { path: PathBuf, key: &'static str },
 
     #[error("{}: no scan {index} (the source has {len})", path.display())]
-    ScanIndex {
-        path: PathBuf,
-        index: usize,
-        len: usize,
-    },
+    ScanIndex { path: PathBuf, index: usize, len: usize },
 
     /// Content that parses but makes no sense (a PCD without `x`, an invalid label file, ...).
     #[error("{}: {message}", path.display())]
@@ -130,25 +79,15 @@ pub enum DatasetError {
 
 impl DatasetError {
     pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
-        DatasetError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
+        DatasetError::Io { path: path.to_path_buf(), source }
     }
 
     pub(crate) fn syntax(path: &Path, line: usize, message: impl Into<String>) -> Self {
-        DatasetError::Syntax {
-            path: path.to_path_buf(),
-            line,
-            message: message.into(),
-        }
+        DatasetError::Syntax { path: path.to_path_buf(), line, message: message.into() }
     }
 
     pub(crate) fn invalid(path: &Path, message: impl Into<String>) -> Self {
-        DatasetError::Invalid {
-            path: path.to_path_buf(),
-            message: message.into(),
-        }
+        DatasetError::Invalid { path: path.to_path_buf(), message: message.into() }
     }
 
     /// The file the error is about.
@@ -185,15 +124,10 @@ pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, DatasetError> {
 pub(crate) fn read_text(path: &Path) -> Result<String, DatasetError> {
     let bytes = read_bytes(path)?;
     if bytes.is_empty() {
-        return Err(DatasetError::EmptyFile {
-            path: path.to_path_buf(),
-        });
+        return Err(DatasetError::EmptyFile { path: path.to_path_buf() });
     }
     String::from_utf8(bytes).map_err(|e| {
-        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count();
+        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()].iter().filter(|&&b| b == b'\n').count();
         DatasetError::syntax(path, line, "not UTF-8 text")
     })
 }
@@ -215,12 +149,7 @@ pub(crate) fn parse_exact_numbers<const N: usize>(
 ) -> Result<[f64; N], DatasetError> {
     let tokens: Vec<&str> = text.split_whitespace().collect();
     if tokens.len() != N {
-        return Err(DatasetError::TokenCount {
-            path: path.to_path_buf(),
-            line,
-            expected: N,
-            found: tokens.len(),
-        });
+        return Err(DatasetError::TokenCount { path: path.to_path_buf(), line, expected: N, found: tokens.len() });
     }
     let mut out = [0.0; N];
     for (slot, token) in out.iter_mut().zip(tokens) {
@@ -236,22 +165,10 @@ mod tests {
     #[test]
     fn messages_name_the_file_and_the_problem() {
         let path = Path::new("some/dir/scan_3.pcd");
-        let err = DatasetError::TokenCount {
-            path: path.into(),
-            line: 14,
-            expected: 4,
-            found: 3,
-        };
-        assert_eq!(
-            err.to_string(),
-            "some/dir/scan_3.pcd:14: expected 4 values, found 3"
-        );
-        let err = DatasetError::Truncated {
-            path: path.into(),
-            what: "binary point data",
-            expected: 56000,
-            actual: 100,
-        };
+        let err = DatasetError::TokenCount { path: path.into(), line: 14, expected: 4, found: 3 };
+        assert_eq!(err.to_string(), "some/dir/scan_3.pcd:14: expected 4 values, found 3");
+        let err =
+            DatasetError::Truncated { path: path.into(), what: "binary point data", expected: 56000, actual: 100 };
         assert!(err.to_string().contains("56000") && err.to_string().contains("100"));
         assert_eq!(err.path(), path);
     }
@@ -259,21 +176,11 @@ mod tests {
     #[test]
     fn exact_numbers_reject_too_many_and_too_few_and_words() {
         let p = Path::new("poses.txt");
-        assert_eq!(
-            parse_exact_numbers::<2>(p, 1, " 1 2.5 ").ok(),
-            Some([1.0, 2.5])
-        );
+        assert_eq!(parse_exact_numbers::<2>(p, 1, " 1 2.5 ").ok(), Some([1.0, 2.5]));
         assert!(matches!(
             parse_exact_numbers::<2>(p, 3, "1 2 3"),
-            Err(DatasetError::TokenCount {
-                line: 3,
-                found: 3,
-                ..
-            })
+            Err(DatasetError::TokenCount { line: 3, found: 3, .. })
         ));
-        assert!(matches!(
-            parse_exact_numbers::<2>(p, 4, "1 abc"),
-            Err(DatasetError::NotANumber { line: 4, .. })
-        ));
+        assert!(matches!(parse_exact_numbers::<2>(p, 4, "1 abc"), Err(DatasetError::NotANumber { line: 4, .. })));
     }
 }

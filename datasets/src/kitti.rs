@@ -57,10 +57,7 @@ pub struct SemanticKitti {
 impl SemanticKitti {
     /// Opens `sequence_dir` (e.g. `.../sequences/08`). Fails if `calib.txt` has
     /// no valid `Tr:` line or `poses.txt` lacks a line for one of the scans.
-    pub fn open(
-        sequence_dir: impl AsRef<Path>,
-        options: SemanticKittiOptions,
-    ) -> Result<Self, DatasetError> {
+    pub fn open(sequence_dir: impl AsRef<Path>, options: SemanticKittiOptions) -> Result<Self, DatasetError> {
         let dir = sequence_dir.as_ref().to_path_buf();
         let len = match options.scan_num {
             Some(n) => n,
@@ -71,12 +68,7 @@ impl SemanticKitti {
             .iter()
             .map(|camera_pose| camera_pose.compose(&velodyne_to_camera))
             .collect();
-        Ok(SemanticKitti {
-            dir,
-            options,
-            velodyne_to_camera,
-            to_map,
-        })
+        Ok(SemanticKitti { dir, options, velodyne_to_camera, to_map })
     }
 
     pub fn len(&self) -> usize {
@@ -135,10 +127,7 @@ impl SemanticKitti {
     /// Ground-truth class ids of scan `i`, one per point.
     pub fn ground_truth(&self, i: usize) -> Result<Vec<u32>, DatasetError> {
         let Some(prefix) = &self.options.ground_truth_labels else {
-            return Err(DatasetError::invalid(
-                &self.dir,
-                "no ground-truth label folder is configured",
-            ));
+            return Err(DatasetError::invalid(&self.dir, "no ground-truth label folder is configured"));
         };
         self.labels(prefix, i)
     }
@@ -147,26 +136,17 @@ impl SemanticKitti {
     pub fn labels(&self, prefix: &str, i: usize) -> Result<Vec<u32>, DatasetError> {
         self.check_index(i)?;
         let velodyne = self.velodyne_path(i);
-        let size = std::fs::metadata(&velodyne)
-            .map_err(|e| DatasetError::io(&velodyne, e))?
-            .len();
+        let size = std::fs::metadata(&velodyne).map_err(|e| DatasetError::io(&velodyne, e))?.len();
         self.class_ids(prefix, i, velodyne_point_count(&velodyne, size)?)
     }
 
     fn class_ids(&self, prefix: &str, i: usize, points: usize) -> Result<Vec<u32>, DatasetError> {
         let raw = read_raw_labels(&self.label_path(prefix, i), points)?;
-        Ok(raw
-            .into_iter()
-            .map(|id| self.options.label_set.map_raw(id))
-            .collect())
+        Ok(raw.into_iter().map(|id| self.options.label_set.map_raw(id)).collect())
     }
 
     fn check_index(&self, i: usize) -> Result<Transform, DatasetError> {
-        self.to_map(i).ok_or_else(|| DatasetError::ScanIndex {
-            path: self.dir.clone(),
-            index: i,
-            len: self.len(),
-        })
+        self.to_map(i).ok_or_else(|| DatasetError::ScanIndex { path: self.dir.clone(), index: i, len: self.len() })
     }
 }
 

@@ -40,11 +40,8 @@ pub struct LabelSet {
 impl LabelSet {
     /// The SemanticKITTI label set shipped in `config/labels/semantickitti.yaml`.
     pub fn semantickitti() -> LabelSet {
-        LabelSet::from_yaml(
-            Path::new("config/labels/semantickitti.yaml (built in)"),
-            SEMANTICKITTI_YAML,
-        )
-        .expect("the built-in SemanticKITTI label file is valid (checked by a unit test)")
+        LabelSet::from_yaml(Path::new("config/labels/semantickitti.yaml (built in)"), SEMANTICKITTI_YAML)
+            .expect("the built-in SemanticKITTI label file is valid (checked by a unit test)")
     }
 
     /// Reads and checks a label YAML file.
@@ -59,10 +56,7 @@ impl LabelSet {
             Some(at) => DatasetError::syntax(path, at.line(), e.to_string()),
             None => DatasetError::invalid(path, e.to_string()),
         })?;
-        set.validate().map_err(|message| DatasetError::Invalid {
-            path: PathBuf::from(path),
-            message,
-        })?;
+        set.validate().map_err(|message| DatasetError::Invalid { path: PathBuf::from(path), message })?;
         Ok(set)
     }
 
@@ -80,9 +74,7 @@ impl LabelSet {
             if id < n {
                 Ok(())
             } else {
-                Err(format!(
-                    "{what} names class {id}, but there are {n} classes"
-                ))
+                Err(format!("{what} names class {id}, but there are {n} classes"))
             }
         };
         for (&raw, &id) in self.learning_map.iter().flatten() {
@@ -180,19 +172,15 @@ mod tests {
         assert_eq!(set.color(1), Some([100, 150, 245]));
         assert_eq!(set.name(20), None);
         assert_eq!(set.traversable, vec![9, 10, 11, 12, 17]);
-        let mut all: Vec<u32> = set
-            .traversable
-            .iter()
-            .chain(&set.untraversable)
-            .copied()
-            .collect();
+        let mut all: Vec<u32> = set.traversable.iter().chain(&set.untraversable).copied().collect();
         all.sort_unstable();
         assert_eq!(all, (1..20).collect::<Vec<u32>>());
     }
 
     #[test]
     fn without_learning_map_raw_ids_are_class_ids() {
-        let yaml = "name: toy\nclasses:\n  - {id: 0, name: free, color: [0, 0, 0]}\n  - {id: 1, name: a, color: [1, 2, 3]}\n";
+        let yaml =
+            "name: toy\nclasses:\n  - {id: 0, name: free, color: [0, 0, 0]}\n  - {id: 1, name: a, color: [1, 2, 3]}\n";
         let set = LabelSet::from_yaml(Path::new("toy.yaml"), yaml).expect("valid");
         assert_eq!(set.map_raw(1), 1);
         assert!(set.traversable.is_empty());

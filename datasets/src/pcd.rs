@@ -45,11 +45,7 @@ pub fn read_pcd_header(path: impl AsRef<Path>) -> Result<PcdHeader, DatasetError
     PcdHeader::parse(path, &read_bytes(path)?)
 }
 
-fn scan_from_columns(
-    path: &Path,
-    header: &PcdHeader,
-    columns: Columns,
-) -> Result<Scan, DatasetError> {
+fn scan_from_columns(path: &Path, header: &PcdHeader, columns: Columns) -> Result<Scan, DatasetError> {
     let mut columns = columns.into_iter();
     let (mut xs, mut ys, mut zs) = (Vec::new(), Vec::new(), Vec::new());
     let mut labels = None;
@@ -76,10 +72,7 @@ fn scan_from_columns(
                         &[("r", 16), ("g", 8), ("b", 0)]
                     };
                     for &(channel, shift) in channels {
-                        let values = column
-                            .iter()
-                            .map(|&bits| ((bits as u32 >> shift) & 0xFF) as f32)
-                            .collect();
+                        let values = column.iter().map(|&bits| ((bits as u32 >> shift) & 0xFF) as f32).collect();
                         fields.insert(channel.to_string(), values);
                     }
                 }
@@ -89,12 +82,7 @@ fn scan_from_columns(
             }
         }
     }
-    let points = xs
-        .iter()
-        .zip(&ys)
-        .zip(&zs)
-        .map(|((&x, &y), &z)| [x as f32, y as f32, z as f32])
-        .collect();
+    let points = xs.iter().zip(&ys).zip(&zs).map(|((&x, &y), &z)| [x as f32, y as f32, z as f32]).collect();
     let mut scan = Scan::in_map_frame(points, header.origin());
     scan.labels = labels;
     scan.traversability = traversability;
@@ -114,11 +102,7 @@ fn to_labels(path: &Path, column: &[f64]) -> Result<Vec<u32>, DatasetError> {
             if value >= 0.0 && value <= u32::MAX as f64 && value.fract() == 0.0 {
                 Ok(value as u32)
             } else {
-                Err(DatasetError::BadLabel {
-                    path: path.to_path_buf(),
-                    point,
-                    value,
-                })
+                Err(DatasetError::BadLabel { path: path.to_path_buf(), point, value })
             }
         })
         .collect()

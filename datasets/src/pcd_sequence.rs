@@ -18,11 +18,7 @@ pub struct PcdSequence {
 impl PcdSequence {
     /// Scans `dir/prefix_1.pcd ..= dir/prefix_<scan_num>.pcd`; files are read on demand.
     pub fn new(dir: impl Into<PathBuf>, prefix: impl Into<String>, scan_num: usize) -> Self {
-        PcdSequence {
-            dir: dir.into(),
-            prefix: prefix.into(),
-            scan_num,
-        }
+        PcdSequence { dir: dir.into(), prefix: prefix.into(), scan_num }
     }
 
     /// Like [`PcdSequence::new`] with `scan_num` = how many of `prefix_1.pcd`,
@@ -58,22 +54,13 @@ impl PcdSequence {
 
     pub fn scan(&self, i: usize) -> Result<Scan, DatasetError> {
         if i >= self.scan_num {
-            return Err(DatasetError::ScanIndex {
-                path: self.dir.clone(),
-                index: i,
-                len: self.scan_num,
-            });
+            return Err(DatasetError::ScanIndex { path: self.dir.clone(), index: i, len: self.scan_num });
         }
         read_pcd(self.path(i))
     }
 
     pub fn describe(&self) -> String {
-        format!(
-            "PCD sequence {}: {}_1..={}.pcd",
-            self.dir.display(),
-            self.prefix,
-            self.scan_num
-        )
+        format!("PCD sequence {}: {}_1..={}.pcd", self.dir.display(), self.prefix, self.scan_num)
     }
 }
 
@@ -85,8 +72,7 @@ mod tests {
     #[test]
     fn discovers_the_twelve_sim_scans() {
         let Some(data) = shared_data() else { return };
-        let sequence =
-            PcdSequence::discover(data.join("la3dm-sim/sim_structured"), "sim_structured");
+        let sequence = PcdSequence::discover(data.join("la3dm-sim/sim_structured"), "sim_structured");
         assert_eq!(sequence.len(), 12);
         assert_eq!(sequence.scan(11).expect("last scan").len(), 3500);
     }
@@ -99,17 +85,7 @@ mod tests {
         let err = sequence.scan(0).expect_err("no file");
         assert_names_file(&err, &dir.path().join("scan_1.pcd"));
         let err = sequence.scan(2).expect_err("index 2 of 2");
-        assert!(
-            matches!(
-                err,
-                DatasetError::ScanIndex {
-                    index: 2,
-                    len: 2,
-                    ..
-                }
-            ),
-            "{err}"
-        );
+        assert!(matches!(err, DatasetError::ScanIndex { index: 2, len: 2, .. }), "{err}");
         assert!(PcdSequence::discover(dir.path(), "scan").is_empty());
     }
 }

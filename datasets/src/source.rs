@@ -58,11 +58,7 @@ impl ScanSource for SemanticKitti {
 
     fn describe(&self) -> String {
         let options = self.options();
-        let folder = |prefix: &Option<String>| {
-            prefix
-                .as_deref()
-                .map_or("none".to_string(), |p| format!("{p}/"))
-        };
+        let folder = |prefix: &Option<String>| prefix.as_deref().map_or("none".to_string(), |p| format!("{p}/"));
         format!(
             "SemanticKITTI sequence {}: {} scans, input labels {}, ground truth {}, {} classes ({})",
             self.dir().display(),
@@ -90,32 +86,16 @@ mod tests {
     #[test]
     fn both_readers_serve_as_scan_sources() {
         let Some(data) = shared_data() else { return };
-        let toy = PcdSequence::new(
-            data.join("la3dm-sim/sim_unstructured_annotated"),
-            "sim_unstructured_annotated",
-            12,
-        );
+        let toy = PcdSequence::new(data.join("la3dm-sim/sim_unstructured_annotated"), "sim_unstructured_annotated", 12);
         let (len, points, truth) = first_scan_sizes(&toy);
         assert_eq!((len, truth), (12, None));
         assert!((3203..=3500).contains(&points));
-        assert!(
-            toy.describe()
-                .contains("sim_unstructured_annotated_1..=12.pcd"),
-            "{}",
-            toy.describe()
-        );
+        assert!(toy.describe().contains("sim_unstructured_annotated_1..=12.pcd"), "{}", toy.describe());
 
-        let kitti = SemanticKitti::open(
-            data.join("semantickitti/sequences/08"),
-            SemanticKittiOptions::default(),
-        )
-        .expect("opens");
+        let kitti = SemanticKitti::open(data.join("semantickitti/sequences/08"), SemanticKittiOptions::default())
+            .expect("opens");
         assert_eq!(first_scan_sizes(&kitti), (10, 123_389, Some(123_389)));
-        assert!(
-            kitti.describe().contains("10 scans"),
-            "{}",
-            kitti.describe()
-        );
+        assert!(kitti.describe().contains("10 scans"), "{}", kitti.describe());
 
         let sources: Vec<Box<dyn ScanSource>> = vec![Box::new(toy), Box::new(kitti)];
         assert!(sources.iter().all(|s| !s.is_empty()));

@@ -17,9 +17,5 @@ pub(crate) fn shared_data() -> Option<PathBuf> {
 /// Asserts that an error message names the file it is about.
 pub(crate) fn assert_names_file(err: &crate::DatasetError, path: &Path) {
     let message = err.to_string();
-    assert!(
-        message.contains(&path.display().to_string()),
-        "error does not name {}: {message}",
-        path.display()
-    );
+    assert!(message.contains(&path.display().to_string()), "error does not name {}: {message}", path.display());
 }

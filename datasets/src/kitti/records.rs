@@ -13,18 +13,10 @@ pub(crate) fn read_velodyne(path: &Path) -> Result<(Vec<[f32; 3]>, Vec<f32>), Da
     let bytes = read_bytes(path)?;
     velodyne_point_count(path, bytes.len() as u64)?;
     let value = |record: &[u8], i: usize| {
-        f32::from_le_bytes([
-            record[4 * i],
-            record[4 * i + 1],
-            record[4 * i + 2],
-            record[4 * i + 3],
-        ])
+        f32::from_le_bytes([record[4 * i], record[4 * i + 1], record[4 * i + 2], record[4 * i + 3]])
     };
     let records = bytes.chunks_exact(VELODYNE_RECORD as usize);
-    let points = records
-        .clone()
-        .map(|r| [value(r, 0), value(r, 1), value(r, 2)])
-        .collect();
+    let points = records.clone().map(|r| [value(r, 0), value(r, 1), value(r, 2)]).collect();
     let remission = records.map(|r| value(r, 3)).collect();
     Ok((points, remission))
 }
@@ -32,9 +24,7 @@ pub(crate) fn read_velodyne(path: &Path) -> Result<(Vec<[f32; 3]>, Vec<f32>), Da
 /// The number of points a velodyne file of `size` bytes holds.
 pub(crate) fn velodyne_point_count(path: &Path, size: u64) -> Result<usize, DatasetError> {
     if size == 0 {
-        return Err(DatasetError::EmptyFile {
-            path: path.to_path_buf(),
-        });
+        return Err(DatasetError::EmptyFile { path: path.to_path_buf() });
     }
     if size % VELODYNE_RECORD != 0 {
         return Err(DatasetError::SizeNotMultiple {
@@ -60,16 +50,9 @@ pub(crate) fn read_raw_labels(path: &Path, points: usize) -> Result<Vec<u32>, Da
         });
     }
     if bytes.len() / 4 != points {
-        return Err(DatasetError::LabelCount {
-            path: path.to_path_buf(),
-            labels: bytes.len() / 4,
-            points,
-        });
+        return Err(DatasetError::LabelCount { path: path.to_path_buf(), labels: bytes.len() / 4, points });
     }
-    Ok(bytes
-        .chunks_exact(4)
-        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) & 0xFFFF)
-        .collect())
+    Ok(bytes.chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) & 0xFFFF).collect())
 }
 
 #[cfg(test)]
@@ -86,10 +69,8 @@ mod tests {
 
     #[test]
     fn velodyne_records_are_xyz_and_remission() {
-        let bytes: Vec<u8> = [1.0f32, 2.0, 3.0, 0.5, -1.0, -2.0, -3.0, 0.25]
-            .iter()
-            .flat_map(|v| v.to_le_bytes())
-            .collect();
+        let bytes: Vec<u8> =
+            [1.0f32, 2.0, 3.0, 0.5, -1.0, -2.0, -3.0, 0.25].iter().flat_map(|v| v.to_le_bytes()).collect();
         let (_dir, path) = fixture("000000.bin", &bytes);
         let (points, remission) = read_velodyne(&path).expect("reads");
         assert_eq!(points, vec![[1.0, 2.0, 3.0], [-1.0, -2.0, -3.0]]);
@@ -100,50 +81,21 @@ mod tests {
     fn velodyne_size_must_be_a_positive_multiple_of_16() {
         let (_dir, path) = fixture("000000.bin", &[0; 20]);
         let err = read_velodyne(&path).expect_err("20 bytes");
-        assert!(
-            matches!(
-                err,
-                DatasetError::SizeNotMultiple {
-                    size: 20,
-                    record: 16,
-                    ..
-                }
-            ),
-            "{err}"
-        );
+        assert!(matches!(err, DatasetError::SizeNotMultiple { size: 20, record: 16, .. }), "{err}");
         assert_names_file(&err, &path);
         let (_dir, path) = fixture("000000.bin", &[]);
-        assert!(matches!(
-            read_velodyne(&path),
-            Err(DatasetError::EmptyFile { .. })
-        ));
+        assert!(matches!(read_velodyne(&path), Err(DatasetError::EmptyFile { .. })));
     }
 
     #[test]
     fn labels_drop_the_instance_bits_and_must_match_the_point_count() {
-        let bytes: Vec<u8> = [(7u32 << 16) | 40, 252]
-            .iter()
-            .flat_map(|v| v.to_le_bytes())
-            .collect();
+        let bytes: Vec<u8> = [(7u32 << 16) | 40, 252].iter().flat_map(|v| v.to_le_bytes()).collect();
         let (_dir, path) = fixture("000000.label", &bytes);
         assert_eq!(read_raw_labels(&path, 2).ok(), Some(vec![40, 252]));
         let err = read_raw_labels(&path, 3).expect_err("3 points");
-        assert!(
-            matches!(
-                err,
-                DatasetError::LabelCount {
-                    labels: 2,
-                    points: 3,
-                    ..
-                }
-            ),
-            "{err}"
-        );
+        assert!(matches!(err, DatasetError::LabelCount { labels: 2, points: 3, .. }), "{err}");
         assert_names_file(&err, &path);
         let (_dir, path) = fixture("000000.label", &[0; 7]);
-        assert!(matches!(
-            read_raw_labels(&path, 2),
-            Err(DatasetError::SizeNotMultiple { size: 7, .. })
-        ));
+        assert!(matches!(read_raw_labels(&path, 2), Err(DatasetError::SizeNotMultiple { size: 7, .. })));
     }
 }

@@ -12,15 +12,8 @@ fn sequence_08() -> Option<PathBuf> {
 /// Line `line` (0-based) of a KITTI text file as a transform, parsed here independently of the reader.
 fn transform_from_line(path: &Path, line: usize, prefix: &str) -> Transform {
     let text = std::fs::read_to_string(path).expect("reads");
-    let line = text
-        .lines()
-        .filter(|l| l.starts_with(prefix))
-        .nth(line)
-        .expect("line exists");
-    let values: Vec<f64> = line[prefix.len()..]
-        .split_whitespace()
-        .map(|t| t.parse().expect("number"))
-        .collect();
+    let line = text.lines().filter(|l| l.starts_with(prefix)).nth(line).expect("line exists");
+    let values: Vec<f64> = line[prefix.len()..].split_whitespace().map(|t| t.parse().expect("number")).collect();
     Transform::from_row_major(&values.try_into().expect("12 values"))
 }
 
@@ -39,29 +32,15 @@ fn sequence_08_scan_0_has_its_points_pose_and_labels() {
     assert_eq!(scan.origin, scan.to_map.translation());
     assert_eq!(scan.fields.get("remission").map(Vec::len), Some(123_389));
 
-    let predictions = scan
-        .labels
-        .as_ref()
-        .expect("input labels from predictions/");
+    let predictions = scan.labels.as_ref().expect("input labels from predictions/");
     assert_eq!(predictions.len(), scan.len());
     let truth = kitti.ground_truth(0).expect("ground truth reads");
     assert_eq!(truth.len(), scan.len());
     assert!(predictions.iter().chain(&truth).all(|&c| c < 20));
-    assert!(
-        predictions.iter().all(|&c| c != 0),
-        "the network never predicts raw id 0"
-    );
+    assert!(predictions.iter().all(|&c| c != 0), "the network never predicts raw id 0");
     // Roughly 80 % point accuracy is what the shared predictions are documented to reach.
-    let agree = predictions
-        .iter()
-        .zip(&truth)
-        .filter(|(p, t)| p == t)
-        .count() as f64
-        / truth.len() as f64;
-    assert!(
-        agree > 0.6,
-        "predictions agree with ground truth on {agree:.2} of points"
-    );
+    let agree = predictions.iter().zip(&truth).filter(|(p, t)| p == t).count() as f64 / truth.len() as f64;
+    assert!(agree > 0.6, "predictions agree with ground truth on {agree:.2} of points");
 }
 
 #[test]
@@ -71,14 +50,9 @@ fn sequence_08_point_and_moving_object_counts_match_the_reference() {
     let mut total = 0;
     let (mut moving_car, mut moving_person) = (0, 0);
     for i in 0..kitti.len() {
-        let size = std::fs::metadata(kitti.velodyne_path(i))
-            .expect("velodyne file")
-            .len();
+        let size = std::fs::metadata(kitti.velodyne_path(i)).expect("velodyne file").len();
         let points = velodyne_point_count(&kitti.velodyne_path(i), size).expect("whole records");
-        assert!(
-            (122_792..=123_445).contains(&points),
-            "scan {i}: {points} points"
-        );
+        assert!((122_792..=123_445).contains(&points), "scan {i}: {points} points");
         total += points;
         let raw = read_raw_labels(&kitti.label_path("labels", i), points).expect("ground truth");
         moving_car += raw.iter().filter(|&&id| id == 252).count();
@@ -91,42 +65,16 @@ fn sequence_08_point_and_moving_object_counts_match_the_reference() {
 #[test]
 fn scan_num_limits_the_range_and_out_of_range_is_an_error() {
     let Some(dir) = sequence_08() else { return };
-    let options = SemanticKittiOptions {
-        scan_num: Some(3),
-        ..Default::default()
-    };
+    let options = SemanticKittiOptions { scan_num: Some(3), ..Default::default() };
     let kitti = SemanticKitti::open(&dir, options).expect("opens");
     assert_eq!(kitti.len(), 3);
     let err = kitti.scan(3).expect_err("scan 3 is outside 0..3");
-    assert!(
-        matches!(
-            err,
-            DatasetError::ScanIndex {
-                index: 3,
-                len: 3,
-                ..
-            }
-        ),
-        "{err}"
-    );
+    assert!(matches!(err, DatasetError::ScanIndex { index: 3, len: 3, .. }), "{err}");
     assert_names_file(&err, &dir);
 
-    let too_many = SemanticKittiOptions {
-        scan_num: Some(11),
-        ..Default::default()
-    };
+    let too_many = SemanticKittiOptions { scan_num: Some(11), ..Default::default() };
     let err = SemanticKitti::open(&dir, too_many).expect_err("poses.txt has 10 lines");
-    assert!(
-        matches!(
-            err,
-            DatasetError::MissingPose {
-                scan: 10,
-                line: 11,
-                ..
-            }
-        ),
-        "{err}"
-    );
+    assert!(matches!(err, DatasetError::MissingPose { scan: 10, line: 11, .. }), "{err}");
     assert_names_file(&err, &dir.join("poses.txt"));
 }
 
@@ -141,21 +89,13 @@ impl Fixture {
     const CALIB: &'static str = "P0: 1 0 0 0 0 1 0 0 0 0 1 0\nTr: 0 -1 0 0 1 0 0 0 0 0 1 0.5\n";
 
     fn new() -> Fixture {
-        let fixture = Fixture {
-            dir: tempfile::tempdir().expect("temp dir"),
-        };
+        let fixture = Fixture { dir: tempfile::tempdir().expect("temp dir") };
         for sub in ["velodyne", "labels", "predictions"] {
             std::fs::create_dir(fixture.path().join(sub)).expect("create folder");
         }
         for i in 0..2 {
-            fixture.write(
-                &format!("velodyne/{i:06}.bin"),
-                &velodyne(&[[1.0, 0.0, 0.0, 0.3], [0.0, 2.0, 0.0, 0.6]]),
-            );
-            fixture.write(
-                &format!("labels/{i:06}.label"),
-                &labels(&[(5 << 16) | 40, 60]),
-            );
+            fixture.write(&format!("velodyne/{i:06}.bin"), &velodyne(&[[1.0, 0.0, 0.0, 0.3], [0.0, 2.0, 0.0, 0.6]]));
+            fixture.write(&format!("labels/{i:06}.label"), &labels(&[(5 << 16) | 40, 60]));
             fixture.write(&format!("predictions/{i:06}.label"), &labels(&[252, 9999]));
         }
         fixture.write("poses.txt", Self::POSES.as_bytes());
@@ -177,11 +117,7 @@ impl Fixture {
 }
 
 fn velodyne(records: &[[f32; 4]]) -> Vec<u8> {
-    records
-        .iter()
-        .flatten()
-        .flat_map(|v| v.to_le_bytes())
-        .collect()
+    records.iter().flatten().flat_map(|v| v.to_le_bytes()).collect()
 }
 
 fn labels(values: &[u32]) -> Vec<u8> {
@@ -197,36 +133,19 @@ fn hand_made_sequence_composes_pose_and_calibration() {
     assert_eq!(scan.points, vec![[1.0, 0.0, 0.0], [0.0, 2.0, 0.0]]);
     assert_eq!(scan.origin, [11.0, 20.0, 30.5]);
     // Tr turns velodyne x into camera y, then the pose translates.
-    assert_eq!(
-        scan.map_points(),
-        vec![[11.0, 21.0, 30.5], [9.0, 20.0, 30.5]]
-    );
-    assert_eq!(
-        scan.labels,
-        Some(vec![1, 0]),
-        "moving-car 252 → car, unknown 9999 → 0"
-    );
-    assert_eq!(
-        kitti.ground_truth(1).ok(),
-        Some(vec![9, 9]),
-        "road 40 with instance bits, lane-marking 60"
-    );
+    assert_eq!(scan.map_points(), vec![[11.0, 21.0, 30.5], [9.0, 20.0, 30.5]]);
+    assert_eq!(scan.labels, Some(vec![1, 0]), "moving-car 252 → car, unknown 9999 → 0");
+    assert_eq!(kitti.ground_truth(1).ok(), Some(vec![9, 9]), "road 40 with instance bits, lane-marking 60");
     assert_eq!(scan.fields["remission"], vec![0.3, 0.6]);
 }
 
 #[test]
 fn without_label_folders_scans_have_no_labels() {
     let fixture = Fixture::new();
-    let options = SemanticKittiOptions {
-        input_labels: None,
-        ground_truth_labels: None,
-        ..Default::default()
-    };
+    let options = SemanticKittiOptions { input_labels: None, ground_truth_labels: None, ..Default::default() };
     let kitti = SemanticKitti::open(fixture.path(), options).expect("opens");
     assert!(kitti.scan(0).expect("scan 0").labels.is_none());
-    let err = kitti
-        .ground_truth(0)
-        .expect_err("no ground truth configured");
+    let err = kitti.ground_truth(0).expect_err("no ground truth configured");
     assert_names_file(&err, fixture.path());
 }
 
@@ -235,62 +154,21 @@ fn malformed_sequences_give_errors_that_name_the_file() {
     let fixture = Fixture::new();
     let bin = fixture.path().join("velodyne/000001.bin");
     fixture.write("velodyne/000001.bin", &[0; 40]);
-    let err = fixture
-        .open()
-        .expect("opens")
-        .scan(1)
-        .expect_err("40-byte scan");
-    assert!(
-        matches!(
-            err,
-            DatasetError::SizeNotMultiple {
-                size: 40,
-                record: 16,
-                ..
-            }
-        ),
-        "{err}"
-    );
+    let err = fixture.open().expect("opens").scan(1).expect_err("40-byte scan");
+    assert!(matches!(err, DatasetError::SizeNotMultiple { size: 40, record: 16, .. }), "{err}");
     assert_names_file(&err, &bin);
 
     let fixture = Fixture::new();
     let label = fixture.path().join("predictions/000000.label");
     fixture.write("predictions/000000.label", &labels(&[1, 2, 3]));
-    let err = fixture
-        .open()
-        .expect("opens")
-        .scan(0)
-        .expect_err("3 labels for 2 points");
-    assert!(
-        matches!(
-            err,
-            DatasetError::LabelCount {
-                labels: 3,
-                points: 2,
-                ..
-            }
-        ),
-        "{err}"
-    );
+    let err = fixture.open().expect("opens").scan(0).expect_err("3 labels for 2 points");
+    assert!(matches!(err, DatasetError::LabelCount { labels: 3, points: 2, .. }), "{err}");
     assert_names_file(&err, &label);
 
     let fixture = Fixture::new();
-    fixture.write(
-        "poses.txt",
-        Fixture::POSES.lines().next().unwrap_or_default().as_bytes(),
-    );
+    fixture.write("poses.txt", Fixture::POSES.lines().next().unwrap_or_default().as_bytes());
     let err = fixture.open().expect_err("one pose for two scans");
-    assert!(
-        matches!(
-            err,
-            DatasetError::MissingPose {
-                scan: 1,
-                line: 2,
-                ..
-            }
-        ),
-        "{err}"
-    );
+    assert!(matches!(err, DatasetError::MissingPose { scan: 1, line: 2, .. }), "{err}");
     assert_names_file(&err, &fixture.path().join("poses.txt"));
 
     let fixture = Fixture::new();
@@ -305,30 +183,20 @@ fn malformed_sequences_give_errors_that_name_the_file() {
 
     let fixture = Fixture::new();
     std::fs::remove_file(fixture.path().join("velodyne/000001.bin")).expect("remove");
-    let options = SemanticKittiOptions {
-        scan_num: Some(2),
-        ..Default::default()
-    };
+    let options = SemanticKittiOptions { scan_num: Some(2), ..Default::default() };
     let kitti = SemanticKitti::open(fixture.path(), options).expect("opens");
     let err = kitti.scan(1).expect_err("missing velodyne file");
     assert!(matches!(err, DatasetError::Io { .. }), "{err}");
     assert_names_file(&err, &fixture.path().join("velodyne/000001.bin"));
-    let err = kitti
-        .ground_truth(1)
-        .expect_err("ground truth needs the point count");
+    let err = kitti.ground_truth(1).expect_err("ground truth needs the point count");
     assert_names_file(&err, &fixture.path().join("velodyne/000001.bin"));
 
     let fixture = Fixture::new();
     std::fs::remove_file(fixture.path().join("labels/000000.label")).expect("remove");
-    let err = fixture
-        .open()
-        .expect("opens")
-        .ground_truth(0)
-        .expect_err("missing label file");
+    let err = fixture.open().expect("opens").ground_truth(0).expect_err("missing label file");
     assert_names_file(&err, &fixture.path().join("labels/000000.label"));
 
     let missing = fixture.path().join("no_such_sequence");
-    let err =
-        SemanticKitti::open(&missing, SemanticKittiOptions::default()).expect_err("no folder");
+    let err = SemanticKitti::open(&missing, SemanticKittiOptions::default()).expect_err("no folder");
     assert_names_file(&err, &missing.join("velodyne"));
 }

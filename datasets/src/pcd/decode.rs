@@ -12,11 +12,7 @@ use crate::error::{parse_number, DatasetError};
 pub(crate) type Columns = Vec<Vec<f64>>;
 
 /// Decodes the data section of `file` (the whole file's bytes) described by `header`.
-pub(crate) fn decode_points(
-    path: &Path,
-    header: &PcdHeader,
-    file: &[u8],
-) -> Result<Columns, DatasetError> {
+pub(crate) fn decode_points(path: &Path, header: &PcdHeader, file: &[u8]) -> Result<Columns, DatasetError> {
     let data = file.get(header.data_offset..).unwrap_or_default();
     match header.encoding {
         PcdEncoding::Ascii => decode_ascii(path, header, data),
@@ -45,21 +41,12 @@ fn binary_len(path: &Path, header: &PcdHeader) -> Result<usize, DatasetError> {
 }
 
 fn truncated(path: &Path, what: &'static str, expected: usize, actual: usize) -> DatasetError {
-    DatasetError::Truncated {
-        path: path.to_path_buf(),
-        what,
-        expected: expected as u64,
-        actual: actual as u64,
-    }
+    DatasetError::Truncated { path: path.to_path_buf(), what, expected: expected as u64, actual: actual as u64 }
 }
 
 /// Element `k` of the flattened layout: which field it belongs to.
 fn element_fields(header: &PcdHeader) -> Vec<&PcdField> {
-    header
-        .fields
-        .iter()
-        .flat_map(|f| std::iter::repeat_n(f, f.count))
-        .collect()
+    header.fields.iter().flat_map(|f| std::iter::repeat_n(f, f.count)).collect()
 }
 
 fn decode_ascii(path: &Path, header: &PcdHeader, data: &[u8]) -> Result<Columns, DatasetError> {
@@ -103,11 +90,7 @@ fn decode_ascii(path: &Path, header: &PcdHeader, data: &[u8]) -> Result<Columns,
         rows += 1;
     }
     if rows < header.points {
-        return Err(DatasetError::MissingRows {
-            path: path.to_path_buf(),
-            expected: header.points,
-            found: rows,
-        });
+        return Err(DatasetError::MissingRows { path: path.to_path_buf(), expected: header.points, found: rows });
     }
     Ok(columns)
 }
@@ -142,19 +125,10 @@ fn decode_records(header: &PcdHeader, data: &[u8]) -> Columns {
 
 /// `u32` compressed size, `u32` uncompressed size, LZF data; after
 /// decompression each field is one contiguous column over all points.
-fn decode_compressed(
-    path: &Path,
-    header: &PcdHeader,
-    file: &[u8],
-) -> Result<Columns, DatasetError> {
+fn decode_compressed(path: &Path, header: &PcdHeader, file: &[u8]) -> Result<Columns, DatasetError> {
     let data = file.get(header.data_offset..).unwrap_or_default();
     let (Some(compressed_word), Some(uncompressed_word)) = (data.get(0..4), data.get(4..8)) else {
-        return Err(truncated(
-            path,
-            "binary_compressed size words",
-            header.data_offset + 8,
-            file.len(),
-        ));
+        return Err(truncated(path, "binary_compressed size words", header.data_offset + 8, file.len()));
     };
     let compressed_len = u32_le(compressed_word) as usize;
     let uncompressed_len = u32_le(uncompressed_word) as usize;
@@ -170,32 +144,21 @@ fn decode_compressed(
         });
     }
     let Some(compressed) = data.get(8..8 + compressed_len) else {
-        return Err(truncated(
-            path,
-            "compressed point data",
-            header.data_offset + 8 + compressed_len,
-            file.len(),
-        ));
+        return Err(truncated(path, "compressed point data", header.data_offset + 8 + compressed_len, file.len()));
     };
     // An LZF token expands at most 88-fold (3 bytes → 264); refusing more keeps a
     // corrupt size word from allocating gigabytes.
     if needed > compressed_len.saturating_mul(LZF_MAX_EXPANSION) {
         return Err(DatasetError::Decompression {
             path: path.to_path_buf(),
-            message: format!(
-                "{compressed_len} compressed bytes cannot hold {needed} bytes of points"
-            ),
+            message: format!("{compressed_len} compressed bytes cannot hold {needed} bytes of points"),
         });
     }
     let raw = if needed == 0 {
         Vec::new()
     } else {
-        lzf_rust::decompress_into_vec(compressed, needed).map_err(|e| {
-            DatasetError::Decompression {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            }
-        })?
+        lzf_rust::decompress_into_vec(compressed, needed)
+            .map_err(|e| DatasetError::Decompression { path: path.to_path_buf(), message: e.to_string() })?
     };
 
     let mut columns: Columns = Vec::with_capacity(header.values_per_point());
@@ -205,12 +168,7 @@ fn decode_compressed(
         for element in 0..field.count {
             let column = block
                 .chunks_exact(field.byte_len())
-                .map(|point| {
-                    read_value(
-                        field,
-                        &point[element * field.size..(element + 1) * field.size],
-                    )
-                })
+                .map(|point| read_value(field, &point[element * field.size..(element + 1) * field.size]))
                 .collect();
             columns.push(column);
         }
@@ -257,65 +215,21 @@ mod tests {
     use super::*;
 
     fn field(name: &str, kind: ScalarKind, size: usize) -> PcdField {
-        PcdField {
-            name: name.into(),
-            kind,
-            size,
-            count: 1,
-        }
+        PcdField { name: name.into(), kind, size, count: 1 }
     }
 
     #[test]
     fn every_number_type_is_read_little_endian() {
-        assert_eq!(
-            read_value(&field("a", ScalarKind::Float, 4), &1.5f32.to_le_bytes()),
-            1.5
-        );
-        assert_eq!(
-            read_value(&field("a", ScalarKind::Float, 8), &(-2.25f64).to_le_bytes()),
-            -2.25
-        );
-        assert_eq!(
-            read_value(&field("a", ScalarKind::Unsigned, 1), &[200]),
-            200.0
-        );
-        assert_eq!(
-            read_value(
-                &field("a", ScalarKind::Unsigned, 2),
-                &60000u16.to_le_bytes()
-            ),
-            60000.0
-        );
-        assert_eq!(
-            read_value(
-                &field("a", ScalarKind::Unsigned, 4),
-                &4_000_000_000u32.to_le_bytes()
-            ),
-            4e9
-        );
-        assert_eq!(
-            read_value(&field("a", ScalarKind::Unsigned, 8), &7u64.to_le_bytes()),
-            7.0
-        );
-        assert_eq!(
-            read_value(&field("a", ScalarKind::Signed, 1), &[0xFF]),
-            -1.0
-        );
-        assert_eq!(
-            read_value(&field("a", ScalarKind::Signed, 2), &(-300i16).to_le_bytes()),
-            -300.0
-        );
-        assert_eq!(
-            read_value(
-                &field("a", ScalarKind::Signed, 4),
-                &(-70000i32).to_le_bytes()
-            ),
-            -70000.0
-        );
-        assert_eq!(
-            read_value(&field("a", ScalarKind::Signed, 8), &(-5i64).to_le_bytes()),
-            -5.0
-        );
+        assert_eq!(read_value(&field("a", ScalarKind::Float, 4), &1.5f32.to_le_bytes()), 1.5);
+        assert_eq!(read_value(&field("a", ScalarKind::Float, 8), &(-2.25f64).to_le_bytes()), -2.25);
+        assert_eq!(read_value(&field("a", ScalarKind::Unsigned, 1), &[200]), 200.0);
+        assert_eq!(read_value(&field("a", ScalarKind::Unsigned, 2), &60000u16.to_le_bytes()), 60000.0);
+        assert_eq!(read_value(&field("a", ScalarKind::Unsigned, 4), &4_000_000_000u32.to_le_bytes()), 4e9);
+        assert_eq!(read_value(&field("a", ScalarKind::Unsigned, 8), &7u64.to_le_bytes()), 7.0);
+        assert_eq!(read_value(&field("a", ScalarKind::Signed, 1), &[0xFF]), -1.0);
+        assert_eq!(read_value(&field("a", ScalarKind::Signed, 2), &(-300i16).to_le_bytes()), -300.0);
+        assert_eq!(read_value(&field("a", ScalarKind::Signed, 4), &(-70000i32).to_le_bytes()), -70000.0);
+        assert_eq!(read_value(&field("a", ScalarKind::Signed, 8), &(-5i64).to_le_bytes()), -5.0);
     }
 
     #[test]
@@ -324,14 +238,8 @@ mod tests {
         let bits: u32 = 0xFFFF_8040;
         assert_eq!(read_value(&rgb, &bits.to_le_bytes()), bits as f64);
         let p = Path::new("c.pcd");
-        assert_eq!(
-            parse_packed_colour(p, 1, "4294934592").ok(),
-            Some(bits as f64)
-        );
+        assert_eq!(parse_packed_colour(p, 1, "4294934592").ok(), Some(bits as f64));
         let as_float = f32::from_bits(0x00FF_8040);
-        assert_eq!(
-            parse_packed_colour(p, 1, &format!("{as_float:e}")).ok(),
-            Some(0x00FF_8040 as f64)
-        );
+        assert_eq!(parse_packed_colour(p, 1, &format!("{as_float:e}")).ok(), Some(0x00FF_8040 as f64));
     }
 }

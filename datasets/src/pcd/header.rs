@@ -114,18 +114,13 @@ impl PcdHeader {
     /// Parses the header at the start of `bytes`; `path` is only used in errors.
     pub fn parse(path: &Path, bytes: &[u8]) -> Result<PcdHeader, DatasetError> {
         if bytes.is_empty() {
-            return Err(DatasetError::EmptyFile {
-                path: path.to_path_buf(),
-            });
+            return Err(DatasetError::EmptyFile { path: path.to_path_buf() });
         }
         let mut raw = RawHeader::default();
         let mut offset = 0;
         let mut line_no = 0;
         while offset < bytes.len() {
-            let end = bytes[offset..]
-                .iter()
-                .position(|&b| b == b'\n')
-                .map_or(bytes.len(), |i| offset + i);
+            let end = bytes[offset..].iter().position(|&b| b == b'\n').map_or(bytes.len(), |i| offset + i);
             line_no += 1;
             let line = std::str::from_utf8(&bytes[offset..end])
                 .map_err(|_| DatasetError::syntax(path, line_no, "header line is not text"))?;
@@ -141,10 +136,7 @@ impl PcdHeader {
                 return raw.finish(path, offset, line_no);
             }
         }
-        Err(DatasetError::MissingHeaderField {
-            path: path.to_path_buf(),
-            keyword: "DATA",
-        })
+        Err(DatasetError::MissingHeaderField { path: path.to_path_buf(), keyword: "DATA" })
     }
 }
 
@@ -165,13 +157,7 @@ struct RawHeader {
 
 impl RawHeader {
     /// Records one header line; returns true at the `DATA` line, which ends the header.
-    fn take(
-        &mut self,
-        path: &Path,
-        line: usize,
-        keyword: &str,
-        values: Vec<&str>,
-    ) -> Result<bool, DatasetError> {
+    fn take(&mut self, path: &Path, line: usize, keyword: &str, values: Vec<&str>) -> Result<bool, DatasetError> {
         match keyword {
             "VERSION" => self.version = Some(values.join(" ")),
             // v0.5 files may call the field list COLUMNS.
@@ -219,26 +205,14 @@ impl RawHeader {
                 return Ok(true);
             }
             other => {
-                return Err(DatasetError::syntax(
-                    path,
-                    line,
-                    format!("unknown PCD header keyword `{other}`"),
-                ));
+                return Err(DatasetError::syntax(path, line, format!("unknown PCD header keyword `{other}`")));
             }
         }
         Ok(false)
     }
 
-    fn finish(
-        self,
-        path: &Path,
-        data_offset: usize,
-        header_lines: usize,
-    ) -> Result<PcdHeader, DatasetError> {
-        let missing = |keyword| DatasetError::MissingHeaderField {
-            path: path.to_path_buf(),
-            keyword,
-        };
+    fn finish(self, path: &Path, data_offset: usize, header_lines: usize) -> Result<PcdHeader, DatasetError> {
+        let missing = |keyword| DatasetError::MissingHeaderField { path: path.to_path_buf(), keyword };
         let (fields_line, names) = self.fields.ok_or_else(|| missing("FIELDS"))?;
         let (sizes_line, sizes) = self.sizes.ok_or_else(|| missing("SIZE"))?;
         let n = names.len();
@@ -246,18 +220,12 @@ impl RawHeader {
             if len == n {
                 Ok(())
             } else {
-                Err(DatasetError::syntax(
-                    path,
-                    line,
-                    format!("{keyword} has {len} entries for {n} FIELDS"),
-                ))
+                Err(DatasetError::syntax(path, line, format!("{keyword} has {len} entries for {n} FIELDS")))
             }
         };
         check_len(sizes_line, "SIZE", sizes.len())?;
         // v0.5 files may omit TYPE (all floats) and COUNT (one element each).
-        let (kinds_line, kinds) = self
-            .kinds
-            .unwrap_or((sizes_line, vec![ScalarKind::Float; n]));
+        let (kinds_line, kinds) = self.kinds.unwrap_or((sizes_line, vec![ScalarKind::Float; n]));
         check_len(kinds_line, "TYPE", kinds.len())?;
         let (counts_line, counts) = self.counts.unwrap_or((sizes_line, vec![1; n]));
         check_len(counts_line, "COUNT", counts.len())?;
@@ -272,35 +240,21 @@ impl RawHeader {
                 return Err(DatasetError::syntax(
                     path,
                     kinds_line,
-                    format!(
-                        "field `{name}`: TYPE {} with SIZE {size} is not a PCD number type",
-                        kind.letter()
-                    ),
+                    format!("field `{name}`: TYPE {} with SIZE {size} is not a PCD number type", kind.letter()),
                 ));
             }
             if count == 0 || count > MAX_VALUES_PER_POINT {
                 return Err(DatasetError::syntax(
                     path,
                     counts_line,
-                    format!(
-                        "field `{name}` has COUNT {count} (expected 1..={MAX_VALUES_PER_POINT})"
-                    ),
+                    format!("field `{name}` has COUNT {count} (expected 1..={MAX_VALUES_PER_POINT})"),
                 ));
             }
             // `_` is PCL's padding field and may repeat; any other name must be unique.
             if name != "_" && fields.iter().any(|f: &PcdField| f.name == name) {
-                return Err(DatasetError::syntax(
-                    path,
-                    fields_line,
-                    format!("field `{name}` appears twice"),
-                ));
+                return Err(DatasetError::syntax(path, fields_line, format!("field `{name}` appears twice")));
             }
-            fields.push(PcdField {
-                name,
-                kind,
-                size,
-                count,
-            });
+            fields.push(PcdField { name, kind, size, count });
         }
         let values_per_point: usize = fields.iter().map(|f| f.count).sum();
         if values_per_point > MAX_VALUES_PER_POINT {
@@ -313,11 +267,7 @@ impl RawHeader {
         for axis in ["x", "y", "z"] {
             match fields.iter().find(|f| f.name == axis) {
                 None => {
-                    return Err(DatasetError::syntax(
-                        path,
-                        fields_line,
-                        format!("FIELDS has no `{axis}`"),
-                    ));
+                    return Err(DatasetError::syntax(path, fields_line, format!("FIELDS has no `{axis}`")));
                 }
                 Some(f) if f.count != 1 => {
                     return Err(DatasetError::syntax(
@@ -343,9 +293,9 @@ impl RawHeader {
                 points
             }
             (Some((_, points)), None) => points,
-            (None, Some(width)) => width
-                .checked_mul(height)
-                .ok_or_else(|| DatasetError::invalid(path, "WIDTH x HEIGHT overflows"))?,
+            (None, Some(width)) => {
+                width.checked_mul(height).ok_or_else(|| DatasetError::invalid(path, "WIDTH x HEIGHT overflows"))?
+            }
             (None, None) => return Err(missing("POINTS")),
         };
         let width = self.width.unwrap_or(points);
@@ -354,9 +304,7 @@ impl RawHeader {
             fields,
             width,
             height,
-            viewpoint: self
-                .viewpoint
-                .unwrap_or([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+            viewpoint: self.viewpoint.unwrap_or([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
             points,
             encoding: self.encoding.ok_or_else(|| missing("DATA"))?,
             data_offset,
@@ -373,10 +321,7 @@ fn parse_all<T>(
 ) -> Result<Vec<T>, DatasetError> {
     values
         .iter()
-        .map(|token| {
-            parse(token)
-                .ok_or_else(|| DatasetError::syntax(path, line, format!("bad value `{token}`")))
-        })
+        .map(|token| parse(token).ok_or_else(|| DatasetError::syntax(path, line, format!("bad value `{token}`"))))
         .collect()
 }
 
@@ -393,22 +338,12 @@ fn parse_kind(token: &str) -> Option<ScalarKind> {
     }
 }
 
-fn parse_single(
-    path: &Path,
-    line: usize,
-    keyword: &str,
-    values: &[&str],
-) -> Result<usize, DatasetError> {
+fn parse_single(path: &Path, line: usize, keyword: &str, values: &[&str]) -> Result<usize, DatasetError> {
     match values {
-        [token] => token.parse().map_err(|_| {
-            DatasetError::syntax(path, line, format!("{keyword} `{token}` is not a count"))
-        }),
-        _ => Err(DatasetError::TokenCount {
-            path: path.to_path_buf(),
-            line,
-            expected: 1,
-            found: values.len(),
-        }),
+        [token] => {
+            token.parse().map_err(|_| DatasetError::syntax(path, line, format!("{keyword} `{token}` is not a count")))
+        }
+        _ => Err(DatasetError::TokenCount { path: path.to_path_buf(), line, expected: 1, found: values.len() }),
     }
 }
 
@@ -427,15 +362,7 @@ mod tests {
     fn parses_a_v07_header() {
         let h = parse(GOOD).expect("valid header");
         assert_eq!(h.fields.len(), 4);
-        assert_eq!(
-            h.fields[3],
-            PcdField {
-                name: "label".into(),
-                kind: ScalarKind::Unsigned,
-                size: 4,
-                count: 1
-            }
-        );
+        assert_eq!(h.fields[3], PcdField { name: "label".into(), kind: ScalarKind::Unsigned, size: 4, count: 1 });
         assert_eq!((h.points, h.width, h.height), (2, 2, 1));
         assert_eq!(h.origin(), [1.0, 2.0, 3.0]);
         assert_eq!(h.encoding, PcdEncoding::Ascii);
@@ -446,70 +373,32 @@ mod tests {
 
     #[test]
     fn v05_header_without_type_count_viewpoint_defaults() {
-        let h = parse(
-            "VERSION .5\nFIELDS x y z\nSIZE 4 4 4\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA binary\n",
-        )
-        .expect("valid v0.5 header");
-        assert!(h
-            .fields
-            .iter()
-            .all(|f| f.kind == ScalarKind::Float && f.count == 1));
+        let h = parse("VERSION .5\nFIELDS x y z\nSIZE 4 4 4\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA binary\n")
+            .expect("valid v0.5 header");
+        assert!(h.fields.iter().all(|f| f.kind == ScalarKind::Float && f.count == 1));
         assert_eq!(h.viewpoint, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
     }
 
     #[test]
     fn inconsistent_headers_are_errors_with_lines() {
         let no_fields = GOOD.replace("FIELDS x y z label\n", "");
-        assert!(matches!(
-            parse(&no_fields),
-            Err(DatasetError::MissingHeaderField {
-                keyword: "FIELDS",
-                ..
-            })
-        ));
+        assert!(matches!(parse(&no_fields), Err(DatasetError::MissingHeaderField { keyword: "FIELDS", .. })));
         let bad_kind = GOOD.replace("DATA ascii", "DATA zip");
         let err = parse(&bad_kind).expect_err("unknown DATA");
-        assert!(
-            matches!(&err, DatasetError::UnknownDataKind { line: 11, kind, .. } if kind == "zip"),
-            "{err}"
-        );
+        assert!(matches!(&err, DatasetError::UnknownDataKind { line: 11, kind, .. } if kind == "zip"), "{err}");
         let short_size = GOOD.replace("SIZE 4 4 4 4", "SIZE 4 4 4");
-        assert!(matches!(
-            parse(&short_size),
-            Err(DatasetError::Syntax { line: 4, .. })
-        ));
+        assert!(matches!(parse(&short_size), Err(DatasetError::Syntax { line: 4, .. })));
         let bad_points = GOOD.replace("POINTS 2", "POINTS 5");
-        assert!(matches!(
-            parse(&bad_points),
-            Err(DatasetError::Syntax { line: 10, .. })
-        ));
+        assert!(matches!(parse(&bad_points), Err(DatasetError::Syntax { line: 10, .. })));
         let half_float = GOOD.replace("SIZE 4 4 4 4", "SIZE 2 4 4 4");
-        assert!(matches!(
-            parse(&half_float),
-            Err(DatasetError::Syntax { line: 5, .. })
-        ));
+        assert!(matches!(parse(&half_float), Err(DatasetError::Syntax { line: 5, .. })));
         let no_y = GOOD.replace("FIELDS x y z label", "FIELDS x q z label");
-        assert!(matches!(
-            parse(&no_y),
-            Err(DatasetError::Syntax { line: 3, .. })
-        ));
+        assert!(matches!(parse(&no_y), Err(DatasetError::Syntax { line: 3, .. })));
         let huge_count = GOOD.replace("COUNT 1 1 1 1", "COUNT 1 1 1 18446744073709551615");
-        assert!(matches!(
-            parse(&huge_count),
-            Err(DatasetError::Syntax { line: 6, .. })
-        ));
+        assert!(matches!(parse(&huge_count), Err(DatasetError::Syntax { line: 6, .. })));
         let no_data = GOOD.replace("DATA ascii\n1 2 3 4\n", "");
-        assert!(matches!(
-            parse(&no_data),
-            Err(DatasetError::MissingHeaderField {
-                keyword: "DATA",
-                ..
-            })
-        ));
-        assert!(matches!(
-            parse("not a pcd"),
-            Err(DatasetError::Syntax { line: 1, .. })
-        ));
+        assert!(matches!(parse(&no_data), Err(DatasetError::MissingHeaderField { keyword: "DATA", .. })));
+        assert!(matches!(parse("not a pcd"), Err(DatasetError::Syntax { line: 1, .. })));
         assert!(matches!(parse(""), Err(DatasetError::EmptyFile { .. })));
     }
 }

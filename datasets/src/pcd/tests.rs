@@ -21,10 +21,7 @@ fn header(fields: &str, size: &str, kind: &str, points: usize, data: &str) -> St
 }
 
 fn same_f32(a: &[f32], b: &[f32]) -> bool {
-    a.len() == b.len()
-        && a.iter()
-            .zip(b)
-            .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
 }
 
 fn assert_same_scan(a: &Scan, b: &Scan) {
@@ -36,29 +33,19 @@ fn assert_same_scan(a: &Scan, b: &Scan) {
         (Some(x), Some(y)) => assert!(same_f32(x, y), "traversability differs"),
         (x, y) => assert_eq!(x.is_some(), y.is_some()),
     }
-    assert_eq!(
-        a.fields.keys().collect::<Vec<_>>(),
-        b.fields.keys().collect::<Vec<_>>()
-    );
+    assert_eq!(a.fields.keys().collect::<Vec<_>>(), b.fields.keys().collect::<Vec<_>>());
     for (name, values) in &a.fields {
         assert!(same_f32(values, &b.fields[name]), "field {name} differs");
     }
 }
 
 fn sample_scan() -> Scan {
-    let points = vec![
-        [1.0, -2.5, 3.25],
-        [f32::NAN, f32::NAN, f32::NAN],
-        [1e-7, 123456.79, -0.1],
-        [0.0, 0.0, 0.0],
-    ];
+    let points = vec![[1.0, -2.5, 3.25], [f32::NAN, f32::NAN, f32::NAN], [1e-7, 123456.79, -0.1], [0.0, 0.0, 0.0]];
     let mut scan = Scan::in_map_frame(points, [0.999984, 1.00002, 0.0997671]);
     scan.labels = Some(vec![3, 0, 4_000_000_000, 1]);
     scan.traversability = Some(vec![0.0, 1.0, 0.25, f32::NAN]);
-    scan.fields
-        .insert("intensity".into(), vec![0.5, 10.0, -1.0, 7.0]);
-    scan.fields
-        .insert("friction".into(), vec![0.1, 0.2, 0.3, 0.4]);
+    scan.fields.insert("intensity".into(), vec![0.5, 10.0, -1.0, 7.0]);
+    scan.fields.insert("friction".into(), vec![0.1, 0.2, 0.3, 0.4]);
     scan
 }
 
@@ -70,26 +57,14 @@ fn annotated_toy_scans_use_declared_fields_and_ignore_the_extra_column() {
         let path = dir.join(format!("sim_unstructured_annotated_{i}.pcd"));
         let scan = read_pcd(&path).expect("annotated scan reads");
         let header = read_pcd_header(&path).expect("header reads");
-        assert!(
-            (3203..=3500).contains(&scan.len()),
-            "{}: {} points",
-            path.display(),
-            scan.len()
-        );
+        assert!((3203..=3500).contains(&scan.len()), "{}: {} points", path.display(), scan.len());
         assert_eq!(scan.len(), header.points);
         let labels = scan.labels.as_ref().expect("label field");
         assert_eq!(labels.len(), scan.len());
-        assert!(
-            labels.iter().all(|l| (1..=3).contains(l)),
-            "{}: label outside 1..=3",
-            path.display()
-        );
+        assert!(labels.iter().all(|l| (1..=3).contains(l)), "{}: label outside 1..=3", path.display());
         assert_eq!(scan.origin, header.origin());
         assert!(scan.to_map.is_identity());
-        assert!(
-            scan.fields.is_empty(),
-            "the undeclared column must not become a field"
-        );
+        assert!(scan.fields.is_empty(), "the undeclared column must not become a field");
     }
     let first = read_pcd(dir.join("sim_unstructured_annotated_1.pcd")).expect("first scan reads");
     assert_eq!(first.origin, [0.999984, 1.00002, 0.0997671]);
@@ -113,8 +88,7 @@ fn binary_sim_scan_has_3500_points_and_intensity() {
 #[test]
 fn real_scan_round_trips_through_binary_compressed() {
     let Some(data) = shared_data() else { return };
-    let original =
-        read_pcd(data.join("la3dm-sim/sim_structured/sim_structured_1.pcd")).expect("reads");
+    let original = read_pcd(data.join("la3dm-sim/sim_structured/sim_structured_1.pcd")).expect("reads");
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("compressed.pcd");
     write_pcd(&path, &original, PcdEncoding::BinaryCompressed).expect("writes");
@@ -127,18 +101,11 @@ fn real_scan_round_trips_through_binary_compressed() {
 fn every_encoding_round_trips_labels_traversability_fields_and_nan() {
     let scan = sample_scan();
     let dir = tempfile::tempdir().expect("temp dir");
-    for encoding in [
-        PcdEncoding::Ascii,
-        PcdEncoding::Binary,
-        PcdEncoding::BinaryCompressed,
-    ] {
+    for encoding in [PcdEncoding::Ascii, PcdEncoding::Binary, PcdEncoding::BinaryCompressed] {
         let path = dir.path().join(format!("{}.pcd", encoding.keyword()));
         write_pcd(&path, &scan, encoding).expect("writes");
         let back = read_pcd(&path).expect("reads back");
-        assert_eq!(
-            read_pcd_header(&path).map(|h| h.encoding).ok(),
-            Some(encoding)
-        );
+        assert_eq!(read_pcd_header(&path).map(|h| h.encoding).ok(), Some(encoding));
         assert_same_scan(&scan, &back);
     }
 }
@@ -147,11 +114,7 @@ fn every_encoding_round_trips_labels_traversability_fields_and_nan() {
 fn empty_scan_round_trips() {
     let scan = Scan::in_map_frame(Vec::new(), [1.0, 2.0, 3.0]);
     let dir = tempfile::tempdir().expect("temp dir");
-    for encoding in [
-        PcdEncoding::Ascii,
-        PcdEncoding::Binary,
-        PcdEncoding::BinaryCompressed,
-    ] {
+    for encoding in [PcdEncoding::Ascii, PcdEncoding::Binary, PcdEncoding::BinaryCompressed] {
         let path = dir.path().join(format!("{}.pcd", encoding.keyword()));
         write_pcd(&path, &scan, encoding).expect("writes");
         let back = read_pcd(&path).expect("reads back");
@@ -235,16 +198,7 @@ fn every_numeric_type_is_read_in_binary() {
     assert_eq!(scan.labels, Some(vec![7]));
     let field = |name: &str| scan.fields[name][0];
     assert_eq!(
-        [
-            field("u8"),
-            field("u16"),
-            field("i8"),
-            field("i16"),
-            field("i32"),
-            field("f64"),
-            field("u64"),
-            field("i64")
-        ],
+        [field("u8"), field("u16"), field("i8"), field("i16"), field("i32"), field("f64"), field("u64"), field("i64")],
         [250.0, 65000.0, -3.0, -1000.0, -100000.0, 0.125, 9.0, -9.0]
     );
 }
@@ -257,14 +211,7 @@ fn ascii_traversability_rgb_padding_and_multi_element_fields() {
     let dir = tempfile::tempdir().expect("temp dir");
     let scan = read_pcd(write_file(&dir, "rich.pcd", text.as_bytes())).expect("reads");
     assert_eq!(scan.traversability, Some(vec![0.75]));
-    assert_eq!(
-        (
-            scan.fields["r"][0],
-            scan.fields["g"][0],
-            scan.fields["b"][0]
-        ),
-        (255.0, 128.0, 64.0)
-    );
+    assert_eq!((scan.fields["r"][0], scan.fields["g"][0], scan.fields["b"][0]), (255.0, 128.0, 64.0));
     assert_eq!(scan.fields["normal_2"], vec![0.3]);
     assert!(!scan.fields.contains_key("_") && !scan.fields.contains_key("rgb"));
     assert_eq!(scan.origin, [0.0, 0.0, 0.0]);
@@ -297,81 +244,26 @@ fn malformed_files_give_errors_that_name_them() {
 
     let no_fields = ascii.replace("FIELDS x y z label\n", "") + "1 2 3 1\n1 2 3 1\n";
     let err = read_error("no_fields.pcd", no_fields.as_bytes());
-    assert!(
-        matches!(
-            err,
-            DatasetError::MissingHeaderField {
-                keyword: "FIELDS",
-                ..
-            }
-        ),
-        "{err}"
-    );
+    assert!(matches!(err, DatasetError::MissingHeaderField { keyword: "FIELDS", .. }), "{err}");
 
     let zipped = ascii.replace("DATA ascii", "DATA zipped");
     let err = read_error("zipped.pcd", zipped.as_bytes());
-    assert!(
-        err.to_string()
-            .contains("zipped.pcd:11: unknown DATA kind `zipped`"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("zipped.pcd:11: unknown DATA kind `zipped`"), "{err}");
 
-    let err = read_error(
-        "short_row.pcd",
-        (ascii.clone() + "1 2 3 1\n1 2 3\n").as_bytes(),
-    );
-    assert!(
-        matches!(
-            err,
-            DatasetError::TokenCount {
-                line: 13,
-                expected: 4,
-                found: 3,
-                ..
-            }
-        ),
-        "{err}"
-    );
+    let err = read_error("short_row.pcd", (ascii.clone() + "1 2 3 1\n1 2 3\n").as_bytes());
+    assert!(matches!(err, DatasetError::TokenCount { line: 13, expected: 4, found: 3, .. }), "{err}");
 
-    let err = read_error(
-        "word.pcd",
-        (ascii.clone() + "1 2 3 1\n1 two 3 1\n").as_bytes(),
-    );
-    assert!(
-        matches!(&err, DatasetError::NotANumber { line: 13, token, .. } if token == "two"),
-        "{err}"
-    );
+    let err = read_error("word.pcd", (ascii.clone() + "1 2 3 1\n1 two 3 1\n").as_bytes());
+    assert!(matches!(&err, DatasetError::NotANumber { line: 13, token, .. } if token == "two"), "{err}");
 
     let err = read_error("few_rows.pcd", (ascii.clone() + "1 2 3 1\n").as_bytes());
-    assert!(
-        matches!(
-            err,
-            DatasetError::MissingRows {
-                expected: 2,
-                found: 1,
-                ..
-            }
-        ),
-        "{err}"
-    );
+    assert!(matches!(err, DatasetError::MissingRows { expected: 2, found: 1, .. }), "{err}");
 
-    let err = read_error(
-        "negative.pcd",
-        (ascii.clone() + "1 2 3 1\n1 2 3 -1\n").as_bytes(),
-    );
-    assert!(
-        matches!(err, DatasetError::BadLabel { point: 1, .. }),
-        "{err}"
-    );
+    let err = read_error("negative.pcd", (ascii.clone() + "1 2 3 1\n1 2 3 -1\n").as_bytes());
+    assert!(matches!(err, DatasetError::BadLabel { point: 1, .. }), "{err}");
 
-    let err = read_error(
-        "fraction.pcd",
-        (ascii.clone() + "1 2 3 1.5\n1 2 3 1\n").as_bytes(),
-    );
-    assert!(
-        matches!(err, DatasetError::BadLabel { point: 0, .. }),
-        "{err}"
-    );
+    let err = read_error("fraction.pcd", (ascii.clone() + "1 2 3 1.5\n1 2 3 1\n").as_bytes());
+    assert!(matches!(err, DatasetError::BadLabel { point: 0, .. }), "{err}");
 }
 
 #[test]
@@ -381,9 +273,7 @@ fn truncated_binary_reports_expected_and_actual_bytes() {
     file.extend_from_slice(&[0; 20]);
     let err = read_error("truncated.pcd", &file);
     match err {
-        DatasetError::Truncated {
-            expected, actual, ..
-        } => {
+        DatasetError::Truncated { expected, actual, .. } => {
             assert_eq!((expected, actual), (header_len + 36, header_len + 20));
         }
         other => panic!("expected Truncated, got {other}"),
@@ -400,9 +290,7 @@ fn truncated_real_binary_scan_is_an_error() {
     assert!(data_end < bytes.len());
     let err = read_error("cut.pcd", &bytes[..data_end - 100]);
     match err {
-        DatasetError::Truncated {
-            expected, actual, ..
-        } => {
+        DatasetError::Truncated { expected, actual, .. } => {
             assert_eq!((expected, actual), (data_end as u64, data_end as u64 - 100));
         }
         other => panic!("expected Truncated, got {other}"),
@@ -413,11 +301,7 @@ fn truncated_real_binary_scan_is_an_error() {
 fn corrupt_binary_compressed_is_an_error() {
     let good = write::encode_pcd(&sample_scan(), PcdEncoding::BinaryCompressed).expect("encodes");
     let marker = b"DATA binary_compressed\n";
-    let data_start = good
-        .windows(marker.len())
-        .position(|w| w == marker)
-        .map(|i| i + marker.len())
-        .expect("DATA line");
+    let data_start = good.windows(marker.len()).position(|w| w == marker).map(|i| i + marker.len()).expect("DATA line");
 
     // The stored sizes promise more compressed bytes than the file holds.
     let err = read_error("cut_compressed.pcd", &good[..good.len() - 3]);

@@ -12,16 +12,10 @@ use crate::error::DatasetError;
 /// (U4), `traversability` (F4) and every named field (F4) when present, and
 /// `VIEWPOINT` = the scan origin with identity orientation, so that
 /// [`read_pcd`](super::read_pcd) gives back the same scan.
-pub fn write_pcd(
-    path: impl AsRef<Path>,
-    scan: &Scan,
-    encoding: PcdEncoding,
-) -> Result<(), DatasetError> {
+pub fn write_pcd(path: impl AsRef<Path>, scan: &Scan, encoding: PcdEncoding) -> Result<(), DatasetError> {
     let path = path.as_ref();
-    let bytes = encode_pcd(scan, encoding).map_err(|reason| DatasetError::Unwritable {
-        path: path.to_path_buf(),
-        reason,
-    })?;
+    let bytes =
+        encode_pcd(scan, encoding).map_err(|reason| DatasetError::Unwritable { path: path.to_path_buf(), reason })?;
     std::fs::write(path, bytes).map_err(|e| DatasetError::io(path, e))
 }
 
@@ -74,50 +68,26 @@ fn columns(scan: &Scan) -> Result<Vec<Column<'_>>, String> {
     let points = scan.map_points();
     let axis = |i: usize| points.iter().map(|p| p[i]).collect::<Vec<f32>>();
     let mut columns = vec![
-        Column {
-            name: "x",
-            values: Values::Float(Cow::Owned(axis(0))),
-        },
-        Column {
-            name: "y",
-            values: Values::Float(Cow::Owned(axis(1))),
-        },
-        Column {
-            name: "z",
-            values: Values::Float(Cow::Owned(axis(2))),
-        },
+        Column { name: "x", values: Values::Float(Cow::Owned(axis(0))) },
+        Column { name: "y", values: Values::Float(Cow::Owned(axis(1))) },
+        Column { name: "z", values: Values::Float(Cow::Owned(axis(2))) },
     ];
     if let Some(labels) = &scan.labels {
-        columns.push(Column {
-            name: "label",
-            values: Values::Unsigned(labels),
-        });
+        columns.push(Column { name: "label", values: Values::Unsigned(labels) });
     }
     if let Some(traversability) = &scan.traversability {
-        columns.push(Column {
-            name: "traversability",
-            values: Values::Float(Cow::Borrowed(traversability)),
-        });
+        columns.push(Column { name: "traversability", values: Values::Float(Cow::Borrowed(traversability)) });
     }
     for (name, values) in &scan.fields {
-        let printable =
-            !name.is_empty() && !name.chars().any(|c| c.is_whitespace() || c.is_control());
+        let printable = !name.is_empty() && !name.chars().any(|c| c.is_whitespace() || c.is_control());
         if !printable || RESERVED_NAMES.contains(&name.as_str()) {
             return Err(format!("field name `{name}` cannot be a PCD field"));
         }
-        columns.push(Column {
-            name,
-            values: Values::Float(Cow::Borrowed(values)),
-        });
+        columns.push(Column { name, values: Values::Float(Cow::Borrowed(values)) });
     }
     for column in &columns {
         if column.len() != points.len() {
-            return Err(format!(
-                "channel `{}` has {} values for {} points",
-                column.name,
-                column.len(),
-                points.len()
-            ));
+            return Err(format!("channel `{}` has {} values for {} points", column.name, column.len(), points.len()));
         }
     }
     Ok(columns)
@@ -171,20 +141,10 @@ pub(crate) fn encode_pcd(scan: &Scan, encoding: PcdEncoding) -> Result<Vec<u8>, 
             let compressed_len = if raw.is_empty() {
                 0
             } else {
-                lzf_rust::compress(&raw, &mut compressed)
-                    .map_err(|e| format!("LZF compression failed: {e}"))?
+                lzf_rust::compress(&raw, &mut compressed).map_err(|e| format!("LZF compression failed: {e}"))?
             };
-            let too_large = |_| {
-                format!(
-                    "{} bytes of point data do not fit binary_compressed",
-                    raw.len()
-                )
-            };
-            out.extend_from_slice(
-                &u32::try_from(compressed_len)
-                    .map_err(too_large)?
-                    .to_le_bytes(),
-            );
+            let too_large = |_| format!("{} bytes of point data do not fit binary_compressed", raw.len());
+            out.extend_from_slice(&u32::try_from(compressed_len).map_err(too_large)?.to_le_bytes());
             out.extend_from_slice(&u32::try_from(raw.len()).map_err(too_large)?.to_le_bytes());
             out.extend_from_slice(&compressed[..compressed_len]);
         }
