@@ -35,7 +35,16 @@ pub fn new_map(cfg: &RawConfig) -> Result<Map> {
 /// Loads a `.mlmap` file.
 pub fn load_map(path: &Path) -> Result<Map> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read map {}", path.display()))?;
-    let file = mlmap_core::file::from_bytes(&bytes, path)?;
+    map_from_bytes(&bytes, path)
+}
+
+/// A map from the bytes of a `.mlmap` file.
+pub fn load_map_from_bytes(bytes: &[u8]) -> Result<Map> {
+    map_from_bytes(bytes, Path::new("<memory>"))
+}
+
+fn map_from_bytes(bytes: &[u8], path: &Path) -> Result<Map> {
+    let file = mlmap_core::file::from_bytes(bytes, path)?;
     let compat = file.header.params.compat();
     let layers = file.header.layers.iter().map(|h| layers::from_header(h, compat)).collect::<Result<Vec<_>, _>>()?;
     Ok(Map::from_parts(file.header.params, layers, file.grids, file.header.scans)?)

@@ -1,0 +1,106 @@
+//! The native map file: lossless round trip, continuing a saved map, thread
+//! independence, and clear errors on damaged files.
+
+mod common;
+
+use common::{config, map_dataset, shared_data};
+use mlmap::core::file;
+
+fn toy(sets: &[&str]) -> mlmap::config::RawConfig {
+    config("semantic_bki.yaml", "sim_unstructured_annotated.yaml", sets)
+}
+
+#[test]
+fn save_then_load_is_lossless() {
+    if shared_data("la3dm-sim/sim_unstructured_annotated").is_none() {
+        return;
+    }
+    let map = map_dataset(&toy(&[]));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("toy.mlmap");
+    mlmap::setup::save_map(&map, &path).unwrap();
+    let back = mlmap::setup::load_map(&path).unwrap();
+    assert_eq!(file::to_bytes(&back), file::to_bytes(&map));
+    assert_eq!(back.value_at([1.45, 1.45, 0.25]).unwrap(), map.value_at([1.45, 1.45, 0.25]).unwrap());
+}
+
+#[test]
+fn a_loaded_map_continues_exactly_where_it_stopped() {
+    if shared_data("la3dm-sim/sim_unstructured_annotated").is_none() {
+        return;
+    }
+    let cfg = toy(&[]);
+    let source = mlmap::dataset::open(&cfg).unwrap();
+    let straight = map_dataset(&cfg);
+    let mut first = mlmap::setup::new_map(&cfg).unwrap();
+    for i in 0..6 {
+        first.insert(&source.scan(i).unwrap()).unwrap();
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("half.mlmap");
+    mlmap::setup::save_map(&first, &path).unwrap();
+    let mut resumed = mlmap::setup::load_map(&path).unwrap();
+    for i in 6..source.len() {
+        resumed.insert(&source.scan(i).unwrap()).unwrap();
+    }
+    assert_eq!(file::to_bytes(&resumed), file::to_bytes(&straight));
+}
+
+#[test]
+fn maps_are_bit_identical_for_any_thread_count() {
+    if shared_data("semantickitti/sequences/08").is_none() {
+        return;
+    }
+    for compat in ["compat=exact", "compat=la3dm"] {
+        let cfg = config("semantic_bki.yaml", "semantickitti.yaml", &[compat, "scan_num=3"]);
+        let run = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| file::to_bytes(&map_dataset(&cfg)))
+        };
+        assert!(run(1) == run(2), "{compat}: 1 vs 2 threads differ");
+    }
+}
+
+#[test]
+fn damaged_files_are_clear_errors() {
+    if shared_data("la3dm-sim/sim_unstructured_annotated").is_none() {
+        return;
+    }
+    let map = map_dataset(&toy(&["scan_num=2"]));
+    let bytes = file::to_bytes(&map);
+    let dir = tempfile::tempdir().unwrap();
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("truncated", bytes[..bytes.len() / 2].to_vec(), "checksum"),
+        (
+            "flipped",
+            {
+                let mut b = bytes.clone();
+                let i = b.len() / 3;
+                b[i] ^= 0x40;
+                b
+            },
+            "checksum",
+        ),
+        (
+            "magic",
+            {
+                let mut b = bytes.clone();
+                b[0] = b'X';
+                b
+            },
+            "magic",
+        ),
+        ("empty", Vec::new(), "too short"),
+    ];
+    for (name, data, want) in cases {
+        let path = dir.path().join(format!("{name}.mlmap"));
+        std::fs::write(&path, data).unwrap();
+        let err = format!("{:#}", mlmap::setup::load_map(&path).err().expect("must fail"));
+        assert!(err.contains(want) && err.contains(&format!("{name}.mlmap")), "{name}: {err}");
+    }
+    let missing = mlmap::setup::load_map(&dir.path().join("nope.mlmap")).err().unwrap();
+    assert!(format!("{missing:#}").contains("nope.mlmap"));
+}
