@@ -147,8 +147,9 @@ impl Reach<'_> {
 
 /// Accumulates kernel-weighted evidence of `positions` into `grid`.
 ///
-/// `accumulate(cell_stats, point_index, k)` is called for every pair with
-/// `k > 0`, in increasing point order per cell.
+/// `accumulate(cell_stats, point_index, k)` is called for every point and
+/// candidate cell, in increasing point order per cell; `k` is 0 outside the
+/// support (so payloads must be finite: adding `0·y` is then exact).
 pub fn integrate<F>(
     grid: &mut LayerGrid,
     geometry: &Geometry,
@@ -245,6 +246,35 @@ fn fold_block<F>(
 ) where
     F: Fn(&mut [f32], usize, f32),
 {
+    SCRATCH.with(|scratch| {
+        let mut scratch = scratch.borrow_mut();
+        scratch.clear();
+        scratch.resize(data.len(), 0.0);
+        fold_points(reach, block, channels, &mut scratch, points, positions, accumulate);
+        // One sequential pass over the block: the map is far larger than the
+        // caches, and scattered per-cell updates of it were memory-latency bound.
+        for (d, s) in data.iter_mut().zip(scratch.iter()) {
+            *d += *s;
+        }
+    });
+}
+
+thread_local! {
+    /// Per-thread accumulator of one block's evidence for the current scan.
+    static SCRATCH: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+fn fold_points<F>(
+    reach: &Reach,
+    block: BlockCoord,
+    channels: usize,
+    data: &mut [f32],
+    points: &[u32],
+    positions: &[[f32; 3]],
+    accumulate: &F,
+) where
+    F: Fn(&mut [f32], usize, f32),
+{
     let geometry = reach.geometry;
     let table = reach.table;
     let n = geometry.cells_per_axis();
@@ -257,34 +287,42 @@ fn fold_block<F>(
         }
     }
     let ell_sq = table.support_sq();
-    let clamp = |(lo, hi): (i32, i32), a: usize| ((lo - first[a]).max(0), (hi - first[a]).min(n - 1));
+    let clamp = |(lo, hi): (i32, i32), a: usize| ((lo - first[a]).max(0) as usize, (hi - first[a]).min(n - 1));
+    // Squared offsets from the point to the block's cell centres, per axis.
+    let mut sq = [[0f32; MAX_N]; 3];
     for &i in points {
         let i = i as usize;
         let p = positions[i];
-        let (zl, zh) = clamp(reach.cell_range(p[2], reach.radius_cells), 2);
-        let (yl, yh) = clamp(reach.cell_range(p[1], reach.radius_cells), 1);
+        let mut range = [(0usize, -1i32); 3];
+        for a in 0..3 {
+            let (lo, hi) = clamp(reach.cell_range(p[a], reach.radius_cells), a);
+            for l in lo..=hi.max(-1) as usize {
+                if (l as i32) > hi {
+                    break;
+                }
+                let d = centres[a][l] - p[a];
+                sq[a][l] = d * d;
+            }
+            range[a] = (lo, hi);
+        }
+        if range.iter().any(|&(lo, hi)| (lo as i32) > hi) {
+            continue;
+        }
+        let [(xl, xh), (yl, yh), (zl, zh)] = range.map(|(lo, hi)| (lo, hi as usize));
         for lz in zl..=zh {
-            let dz = centres[2][lz as usize] - p[2];
-            if dz * dz >= ell_sq {
+            let z2 = sq[2][lz];
+            if z2 >= ell_sq {
                 continue;
             }
             for ly in yl..=yh {
-                let dy = centres[1][ly as usize] - p[1];
-                let zy = dz * dz + dy * dy;
-                if zy >= ell_sq {
-                    continue;
-                }
-                // Only the x-run inside the sphere: no wasted distance tests.
-                let half = ((ell_sq - zy) as f64).sqrt() * reach.inv_res;
-                let (xl, xh) = clamp(reach.cell_range(p[0], half), 0);
-                let row = ly as usize * nu + lz as usize * nu * nu;
+                // The association of `dist_sq`: (dz² + dy²) + dx². No test on the
+                // distance here: `weight` is 0 outside the support, adding 0 is exact.
+                let zy = z2 + sq[1][ly];
+                let row = ly * nu + lz * nu * nu;
                 for lx in xl..=xh {
-                    let dx = centres[0][lx as usize] - p[0];
-                    let k = table.at_sq(zy + dx * dx);
-                    if k > 0.0 {
-                        let cell = row + lx as usize;
-                        accumulate(&mut data[cell * channels..(cell + 1) * channels], i, k);
-                    }
+                    let k = table.weight(zy + sq[0][lx]);
+                    let cell = row + lx;
+                    accumulate(&mut data[cell * channels..(cell + 1) * channels], i, k);
                 }
             }
         }

@@ -73,8 +73,12 @@ pub struct KernelTable {
 impl KernelTable {
     pub fn new(kernel: &SparseKernel, form: KernelForm) -> Self {
         let ell_sq = kernel.ell * kernel.ell;
-        let values = (0..=TABLE_INTERVALS + 1)
+        // Two trailing zeros: `weight` clamps its index there instead of branching.
+        let values = (0..=TABLE_INTERVALS + 2)
             .map(|i| {
+                if i > TABLE_INTERVALS {
+                    return 0.0;
+                }
                 let d = (ell_sq * i as f64 / TABLE_INTERVALS as f64).sqrt();
                 match form {
                     KernelForm::Exact => kernel.value(d) as f32,
@@ -105,7 +109,23 @@ impl KernelTable {
         if let Some(k) = &self.direct {
             return k.value_la3dm(d2.sqrt());
         }
-        let x = d2 * self.scale;
+        self.interpolate(d2)
+    }
+
+    /// `k` at squared distance `d2`, without a data-dependent branch in the
+    /// table form (the sphere boundary is unpredictable in the inner loops):
+    /// beyond the support the clamped index reads the trailing zeros.
+    #[inline(always)]
+    pub fn weight(&self, d2: f32) -> f32 {
+        match &self.direct {
+            Some(_) => self.at_sq(d2),
+            None => self.interpolate(d2),
+        }
+    }
+
+    #[inline(always)]
+    fn interpolate(&self, d2: f32) -> f32 {
+        let x = (d2 * self.scale).min(TABLE_INTERVALS as f32 + 1.0);
         let i = x as usize;
         let f = x - i as f32;
         let (a, b) = (self.values[i], self.values[i + 1]);
@@ -162,6 +182,13 @@ mod tests {
             assert!(worst < 1e-6 * sf2, "sf2 {sf2} ell {ell}: worst error {worst}");
             assert_eq!(t.at_sq((ell * ell) as f32), 0.0);
             assert_eq!(t.at_sq(f32::NAN), 0.0);
+            for d2 in [(ell * ell) as f32, 4.0 * (ell * ell) as f32, 1e30, f32::INFINITY] {
+                assert_eq!(t.weight(d2), 0.0, "{d2}");
+            }
+            for i in 0..1000 {
+                let d2 = (ell * ell) as f32 * i as f32 / 1000.0;
+                assert_eq!(t.weight(d2), t.at_sq(d2));
+            }
         }
     }
 

@@ -25,6 +25,7 @@ pub mod layer;
 pub mod map;
 pub mod normal;
 pub mod prepare;
+pub mod radix;
 pub mod rng;
 pub mod scan;
 pub mod transform;

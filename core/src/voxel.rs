@@ -7,9 +7,9 @@ use rayon::prelude::*;
 
 use crate::error::{MapError, Result};
 use crate::geometry::floor_i64;
+use crate::radix::sort_pairs;
 
-const VOXEL_BITS: u32 = 21;
-const VOXEL_OFFSET: i64 = 1 << (VOXEL_BITS - 1);
+const VOXEL_LIMIT: i64 = 1 << 20;
 
 /// Points with their per-point channels, as fed to the layers.
 #[derive(Clone, Debug, Default)]
@@ -36,16 +36,16 @@ pub struct Downsampled {
     pub voxel_of_point: Vec<u32>,
 }
 
-fn voxel_key(p: [f32; 3], leaf: f64) -> Option<u64> {
-    let mut key = 0u64;
-    for v in p {
-        let i = floor_i64(v as f64 / leaf) + VOXEL_OFFSET;
-        if !(0..(1 << VOXEL_BITS)).contains(&i) {
+/// The voxel of a point; `None` beyond ±2^20 voxels (the dense key must fit 63 bits).
+fn voxel_coord(p: [f32; 3], leaf: f64) -> Option<[i64; 3]> {
+    let mut c = [0i64; 3];
+    for (a, v) in p.into_iter().enumerate() {
+        c[a] = floor_i64(v as f64 / leaf);
+        if c[a].abs() >= VOXEL_LIMIT {
             return None;
         }
-        key = key << VOXEL_BITS | i as u64;
     }
-    Some(key)
+    Some(c)
 }
 
 /// Majority label of a voxel without allocating for the usual small voxels.
@@ -103,12 +103,11 @@ pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<Downsampled> {
     if leaf <= 0.0 {
         return Ok(Downsampled { cloud: cloud.clone(), voxel_of_point: (0..n as u32).collect() });
     }
-    let mut order: Vec<(u64, u32)> = cloud
+    let cells: Vec<[i64; 3]> = cloud
         .positions
         .par_iter()
-        .enumerate()
-        .map(|(i, &p)| {
-            voxel_key(p, leaf).map(|k| (k, i as u32)).ok_or_else(|| {
+        .map(|&p| {
+            voxel_coord(p, leaf).ok_or_else(|| {
                 MapError::param(
                     "ds_resolution",
                     format!("point {p:?} is too far from the origin for voxels of {leaf} m"),
@@ -116,7 +115,25 @@ pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<Downsampled> {
             })
         })
         .collect::<Result<_>>()?;
-    order.par_sort_unstable();
+    // Dense keys over the scan's voxel bounding box, in (x, y, z) order, then a linear-time sort.
+    let mut lo = [i64::MAX; 3];
+    let mut hi = [i64::MIN; 3];
+    for c in &cells {
+        for a in 0..3 {
+            lo[a] = lo[a].min(c[a]);
+            hi[a] = hi[a].max(c[a]);
+        }
+    }
+    let span = |a: usize| (hi[a] - lo[a] + 1) as u64;
+    let mut order: Vec<(u64, u32)> = cells
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            ((((c[0] - lo[0]) as u64 * span(1)) + (c[1] - lo[1]) as u64) * span(2) + (c[2] - lo[2]) as u64, i as u32)
+        })
+        .collect();
+    drop(cells);
+    sort_pairs(&mut order);
 
     let mut starts: Vec<usize> = Vec::new();
     for (i, w) in order.iter().enumerate() {
