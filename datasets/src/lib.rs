@@ -48,6 +48,7 @@ pub mod labels;
 pub mod pcd;
 pub mod pcd_sequence;
 pub mod source;
+pub mod synthetic;
 
 #[cfg(test)]
 mod test_data;
@@ -55,8 +56,6 @@ mod test_data;
 pub use error::DatasetError;
 pub use kitti::{SemanticKitti, SemanticKittiOptions};
 pub use labels::{LabelClass, LabelSet};
-pub use pcd::{
-    parse_pcd, read_pcd, read_pcd_header, write_pcd, PcdEncoding, PcdField, PcdHeader, ScalarKind,
-};
+pub use pcd::{parse_pcd, read_pcd, read_pcd_header, write_pcd, PcdEncoding, PcdField, PcdHeader, ScalarKind};
 pub use pcd_sequence::PcdSequence;
 pub use source::ScanSource;
