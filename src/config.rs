@@ -109,25 +109,34 @@ impl RawConfig {
     /// Merges a YAML file into the configuration (its values win).
     pub fn load_file(&mut self, path: &Path) -> Result<()> {
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config {}", path.display()))?;
-        let doc: Value = serde_yaml_ng::from_str(&text).map_err(|e| anyhow!("config {}: {e}", path.display()))?;
+        self.merge_yaml(&text, &path.display().to_string(), Origin::File(path.to_path_buf()))
+    }
+
+    /// Merges embedded YAML text (a built-in default); its relative paths are
+    /// relative to the working directory.
+    pub fn load_str(&mut self, text: &str, name: &str) -> Result<()> {
+        self.merge_yaml(text, name, Origin::CommandLine)
+    }
+
+    fn merge_yaml(&mut self, text: &str, name: &str, origin: Origin) -> Result<()> {
+        let doc: Value = serde_yaml_ng::from_str(text).map_err(|e| anyhow!("config {name}: {e}"))?;
         let map = match doc {
             Value::Mapping(m) => m,
             Value::Null => Mapping::new(),
-            _ => bail!("config {}: expected a mapping of parameter names to values", path.display()),
+            _ => bail!("config {name}: expected a mapping of parameter names to values"),
         };
         for (k, v) in map {
-            let key = k.as_str().ok_or_else(|| anyhow!("config {}: a key is not a string: {k:?}", path.display()))?;
-            let ty = key_type(key).ok_or_else(|| anyhow!("config {}: unknown parameter `{key}`", path.display()))?;
+            let key = k.as_str().ok_or_else(|| anyhow!("config {name}: a key is not a string: {k:?}"))?;
+            let ty = key_type(key).ok_or_else(|| anyhow!("config {name}: unknown parameter `{key}`"))?;
             if !type_ok(ty, &v) {
                 self.warnings.push(format!(
-                    "config {}: parameter `{key}` has a value of the wrong type ({}); using the default",
-                    path.display(),
+                    "config {name}: parameter `{key}` has a value of the wrong type ({}); using the default",
                     serde_yaml_ng::to_string(&v).unwrap_or_default().trim()
                 ));
                 self.values.remove(key);
                 continue;
             }
-            self.values.insert(key.to_string(), (v, Origin::File(path.to_path_buf())));
+            self.values.insert(key.to_string(), (v, origin.clone()));
         }
         Ok(())
     }

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{anyhow, bail, Context, Result};
+use mlmap_datasets::synthetic::{SyntheticConfig, SyntheticWorld};
 use mlmap_datasets::{LabelSet, PcdSequence, ScanSource, SemanticKitti, SemanticKittiOptions};
 
 use crate::config::RawConfig;
@@ -20,7 +21,7 @@ pub fn format(cfg: &RawConfig) -> Result<String> {
 /// The configured label set: `label_set` (a built-in name or a file), else the format's own.
 pub fn label_set(cfg: &RawConfig) -> Result<Option<LabelSet>> {
     match cfg.get("label_set").and_then(|v| v.as_str()) {
-        Some("semantickitti") => Ok(Some(LabelSet::semantickitti())),
+        Some(name @ ("semantickitti" | "synthetic")) => Ok(Some(label_set_named(cfg, name)?)),
         Some(_) => {
             let p = cfg.path("label_set").expect("string value");
             Ok(Some(LabelSet::from_file(&p).with_context(|| format!("label set {}", p.display()))?))
@@ -35,8 +36,10 @@ pub fn label_set(cfg: &RawConfig) -> Result<Option<LabelSet>> {
 /// A label set by built-in name (`semantickitti`) or by file: a path relative to
 /// the working directory, or a file name under `config/labels/`.
 pub fn label_set_named(cfg: &RawConfig, name: &str) -> Result<LabelSet> {
-    if name == "semantickitti" {
-        return Ok(LabelSet::semantickitti());
+    match name {
+        "semantickitti" => return Ok(LabelSet::semantickitti()),
+        "synthetic" => return Ok(mlmap_datasets::synthetic::label_set()),
+        _ => {}
     }
     let direct = PathBuf::from(name);
     let in_repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/labels").join(format!("{name}.yaml"));
@@ -123,6 +126,15 @@ pub fn traversability_of_class(set: &LabelSet, class: u32) -> Option<u8> {
     (class != 0).then(|| u8::from(set.is_traversable(class)))
 }
 
+/// The synthetic world of a configuration (`synthetic:` section; `scan_num` overrides its `scans`).
+pub fn synthetic_world(cfg: &RawConfig) -> Result<SyntheticWorld> {
+    let mut c: SyntheticConfig = cfg.structured("synthetic")?.unwrap_or_default();
+    if let Some(n) = scan_num(cfg)? {
+        c.scans = n;
+    }
+    Ok(SyntheticWorld::generate(&c)?)
+}
+
 /// Opens the configured scans.
 pub fn open(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
     let source = open_plain(cfg)?;
@@ -156,6 +168,7 @@ fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
             };
             Box::new(SemanticKitti::open(dir(cfg)?, options)?)
         }
-        other => bail!("unknown dataset format `{other}` (known: pcd, semantickitti)"),
+        "synthetic" => Box::new(synthetic_world(cfg)?),
+        other => bail!("unknown dataset format `{other}` (known: pcd, semantickitti, synthetic)"),
     })
 }

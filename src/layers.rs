@@ -178,15 +178,21 @@ fn parse_source(v: &Value, cfg: &RawConfig, layer: &str) -> Result<Source> {
     Ok(match kind {
         "network" => Source::Network,
         "semantic" => {
-            let (traversable, untraversable) = match str_key("label_set") {
-                Some(set) => {
-                    let ls = crate::dataset::label_set_named(cfg, &set)?;
-                    (ls.traversable.clone(), ls.untraversable.clone())
-                }
-                None => (
+            let explicit = m.contains_key("traversable") || m.contains_key("untraversable");
+            let (traversable, untraversable) = if explicit {
+                (
                     m.get("traversable").map(|v| class_list(v, "traversable")).transpose()?.unwrap_or_default(),
                     m.get("untraversable").map(|v| class_list(v, "untraversable")).transpose()?.unwrap_or_default(),
-                ),
+                )
+            } else {
+                // The named label set, else the dataset's own.
+                let ls = match str_key("label_set") {
+                    Some(set) => crate::dataset::label_set_named(cfg, &set)?,
+                    None => crate::dataset::label_set(cfg)?.ok_or_else(|| {
+                        anyhow!("layer `{layer}`: the semantic source needs class sets: `label_set` or `traversable`/`untraversable`")
+                    })?,
+                };
+                (ls.traversable.clone(), ls.untraversable.clone())
             };
             Source::Semantic {
                 layer: str_key("layer").unwrap_or_else(|| "semantic".into()),

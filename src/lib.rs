@@ -21,9 +21,11 @@
 pub mod bench;
 pub mod config;
 pub mod dataset;
+pub mod demo;
 pub mod eval;
 pub mod layers;
 pub mod progress;
+pub mod render;
 pub mod setup;
 pub mod summary;
 

@@ -36,6 +36,15 @@ struct ConfigArgs {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The whole pipeline on the built-in synthetic world: map, evaluate, write
+    /// DIR/map.mlmap, DIR/metrics.json and PNG images; print the table.
+    Demo {
+        #[arg(long, default_value = "demo_out")]
+        out: PathBuf,
+        /// Override a built-in parameter: --set key=value (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
     /// Map a dataset and write DIR/map.mlmap and DIR/summary.json.
     Run {
         #[command(flatten)]
@@ -108,6 +117,18 @@ fn print(json_mode: bool, value: &serde_json::Value, human: impl FnOnce() -> Str
 
 fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
+        Command::Demo { out, sets } => {
+            let outcome = mlmap::demo::run(out, sets)?;
+            print(cli.json, &outcome.metrics, || {
+                format!(
+                    "{}written to {}: map.mlmap, metrics.json, {} images ({:.1} s)\n",
+                    mlmap::demo::table(&outcome.metrics),
+                    out.display(),
+                    outcome.metrics["images"].as_array().map_or(0, |a| a.len()),
+                    outcome.metrics["seconds"].as_f64().unwrap_or(0.0)
+                )
+            });
+        }
         Command::Run { cfg, out } => {
             let c = load_config(cfg)?;
             let source = dataset::open(&c)?;

@@ -1,6 +1,8 @@
 # The built-in synthetic world (see datasets/src/synthetic/). Used by `mlmap demo`
 # and by tests; no files are read. Every value below is the default.
 format: synthetic
+label_set: synthetic         # config/labels/synthetic.yaml (built in)
+num_class: 14                 # classes 0 (free) .. 13 (stairs)
 scan_num: 20                  # frames along the trajectory (same as synthetic.scans)
 synthetic:
   seed: 7                     # seeds layout jitter, sensor noise and network errors

@@ -4,8 +4,9 @@
 //! version, a `u64` header length and a JSON header (map parameters, scan
 //! count, and per layer its name, kind, channels, parameters, class names and
 //! block count); then per layer, blocks in ascending key order, each a `u64`
-//! LA3DM block key followed by `cells × channels` `f32` statistics; then a
-//! CRC-32 of everything before it.
+//! LA3DM block key followed by its statistics (`f32`, sparse: a bitmap of
+//! non-zero cells, per cell a bitmap of non-zero channels and their values);
+//! then a CRC-32 of everything before it.
 
 use std::io::Write;
 use std::path::Path;
@@ -48,6 +49,59 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> MapError + '_ {
     move |source| MapError::Io { path: path.display().to_string(), source }
 }
 
+/// Bit `i` of a little-endian bitmap.
+fn bit(mask: &[u8], i: usize) -> bool {
+    mask[i / 8] & (1 << (i % 8)) != 0
+}
+
+/// A block as: a bitmap of cells with any non-zero statistic; per such cell a
+/// bitmap of its non-zero channels and those values. Zero means all bits
+/// zero, so the encoding is lossless; most cells and channels are zero.
+fn write_block(out: &mut Vec<u8>, data: &[f32], channels: usize) {
+    let cells = data.len() / channels;
+    let mut cell_mask = vec![0u8; cells.div_ceil(8)];
+    for (i, c) in data.chunks_exact(channels).enumerate() {
+        if c.iter().any(|v| v.to_bits() != 0) {
+            cell_mask[i / 8] |= 1 << (i % 8);
+        }
+    }
+    out.extend_from_slice(&cell_mask);
+    for (i, c) in data.chunks_exact(channels).enumerate() {
+        if !bit(&cell_mask, i) {
+            continue;
+        }
+        let mut m = vec![0u8; channels.div_ceil(8)];
+        for (j, v) in c.iter().enumerate() {
+            if v.to_bits() != 0 {
+                m[j / 8] |= 1 << (j % 8);
+            }
+        }
+        out.extend_from_slice(&m);
+        for v in c.iter().filter(|v| v.to_bits() != 0) {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+}
+
+fn read_block(r: &mut Reader, data: &mut [f32], channels: usize, layer: &str) -> Result<()> {
+    let cells = data.len() / channels;
+    let what = format!("block of layer `{layer}`");
+    let cell_mask = r.take(cells.div_ceil(8), &what)?.to_vec();
+    for i in 0..cells {
+        if !bit(&cell_mask, i) {
+            continue;
+        }
+        let m = r.take(channels.div_ceil(8), &what)?.to_vec();
+        for j in 0..channels {
+            if bit(&m, j) {
+                let v = r.take(4, &what)?;
+                data[i * channels + j] = f32::from_le_bytes(v.try_into().expect("4 bytes"));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Serialises a map to bytes.
 pub fn to_bytes(map: &Map) -> Vec<u8> {
     let (params, layers, grids, scans) = map.parts();
@@ -77,9 +131,7 @@ pub fn to_bytes(map: &Map) -> Vec<u8> {
     for g in grids {
         for key in g.sorted_keys() {
             out.extend_from_slice(&key.0.to_le_bytes());
-            for v in g.block(key).expect("listed key") {
-                out.extend_from_slice(&v.to_le_bytes());
-            }
+            write_block(&mut out, g.block(key).expect("listed key"), g.channels());
         }
     }
     let crc = crc32fast::hash(&out);
@@ -97,10 +149,23 @@ pub fn save(map: &Map, path: &Path) -> Result<()> {
     let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io_err(path))?;
     tmp.write_all(&bytes).map_err(io_err(path))?;
     tmp.as_file().sync_all().map_err(io_err(path))?;
+    set_readable(tmp.as_file(), path)?;
     tmp.persist(path).map_err(|e| MapError::Io { path: path.display().to_string(), source: e.error })?;
     if let Ok(d) = std::fs::File::open(dir) {
         let _ = d.sync_all(); // makes the rename durable where the filesystem supports it
     }
+    Ok(())
+}
+
+/// Temporary files are created private; a saved map is an ordinary file.
+#[cfg(unix)]
+fn set_readable(f: &std::fs::File, path: &Path) -> Result<()> {
+    use std::os::unix::fs::PermissionsExt;
+    f.set_permissions(std::fs::Permissions::from_mode(0o644)).map_err(io_err(path))
+}
+
+#[cfg(not(unix))]
+fn set_readable(_: &std::fs::File, _: &Path) -> Result<()> {
     Ok(())
 }
 
@@ -155,14 +220,10 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<MapFile> {
     let mut grids = Vec::with_capacity(header.layers.len());
     for l in &header.layers {
         let mut g = LayerGrid::new(l.channels, cells);
-        let floats = cells * l.channels;
         for _ in 0..l.blocks {
             let key = BlockKey(u64::from_le_bytes(r.take(8, "block key")?.try_into().expect("8 bytes")));
-            let raw = r.take(floats * 4, &format!("block of layer `{}`", l.name))?;
             let slot = g.slot_or_insert(key);
-            for (d, c) in g.slot_data_mut(slot).iter_mut().zip(raw.chunks_exact(4)) {
-                *d = f32::from_le_bytes(c.try_into().expect("4 bytes"));
-            }
+            read_block(&mut r, g.slot_data_mut(slot), l.channels, &l.name)?;
         }
         grids.push(g);
     }

@@ -99,6 +99,21 @@ pub struct PointEvaluation {
 
 /// Scores `layer` of `map` against the ground truth of every scan of `source`.
 pub fn eval_points(map: &Map, layer: &str, source: &dyn ScanSource, names: &[String]) -> Result<PointEvaluation> {
+    eval_points_with(map, layer, source.len(), names, |i| {
+        let scan = source.scan(i)?;
+        let gt = source.ground_truth(i)?.ok_or_else(|| anyhow!("scan {i} has no ground truth"))?;
+        Ok((scan, gt))
+    })
+}
+
+/// As [`eval_points`], with scans and their ground truth from `frame(i)`, `i < n`.
+pub fn eval_points_with(
+    map: &Map,
+    layer: &str,
+    n: usize,
+    names: &[String],
+    frame: impl Fn(usize) -> Result<(mlmap_core::Scan, Vec<u32>)>,
+) -> Result<PointEvaluation> {
     let (l, grid) = map.layer(layer).ok_or_else(|| anyhow!("the map has no layer `{layer}`"))?;
     if l.kind() != "semantic" {
         bail!("layer `{layer}` is a {} layer; point evaluation needs a semantic layer", l.kind());
@@ -107,9 +122,8 @@ pub fn eval_points(map: &Map, layer: &str, source: &dyn ScanSource, names: &[Str
     let geo = map.geometry();
     let mut input = Confusion::new(k);
     let mut mapped = Confusion::new(k);
-    for i in 0..source.len() {
-        let scan = source.scan(i)?;
-        let gt = source.ground_truth(i)?.ok_or_else(|| anyhow!("scan {i} has no ground truth"))?;
+    for i in 0..n {
+        let (scan, gt) = frame(i)?;
         let labels = scan.labels.as_ref().ok_or_else(|| anyhow!("scan {i} has no input labels"))?;
         let points = scan.map_points();
         let (ci, cm) = (0..points.len())

@@ -1,0 +1,266 @@
+//! `mlmap demo`: the whole pipeline on the built-in synthetic world, no data
+//! files and no ROS: generate the world, map semantics + traversability
+//! (network only) + semantic-traversability + friction, evaluate against the
+//! world's exact ground truth, write the map, the metrics and pictures.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use mlmap_core::{CellIndex, CellState, Map};
+use mlmap_datasets::synthetic::{CameraFrame, LidarFrame, SurfaceTruth};
+use rayon::prelude::*;
+use serde_json::{json, Value};
+
+use crate::config::RawConfig;
+use crate::eval::{self, CellTruth};
+use crate::render::{self, TopDown};
+use crate::{dataset, progress, setup};
+
+/// The embedded default: the paper's multilayer method on the synthetic world.
+pub const METHOD: &str = include_str!("../config/methods/multilayer.yaml");
+pub const DATASET: &str = include_str!("../config/datasets/synthetic.yaml");
+
+/// Map layers of the table, in its order.
+pub const TRAVERSABILITY_LAYERS: [&str; 2] = ["traversability", "semantic_traversability"];
+
+pub fn default_config(sets: &[String]) -> Result<RawConfig> {
+    let mut c = RawConfig::default();
+    c.load_str(METHOD, "config/methods/multilayer.yaml (built in)")?;
+    c.load_str(DATASET, "config/datasets/synthetic.yaml (built in)")?;
+    for s in sets {
+        c.set(s)?;
+    }
+    Ok(c)
+}
+
+/// Everything the demo computes.
+pub struct DemoOutcome {
+    pub metrics: Value,
+    pub map: Map,
+}
+
+fn row_json(r: &eval::IouRow) -> Value {
+    json!({ "untraversable_iou": r.untraversable_iou, "traversable_iou": r.traversable_iou, "mean_iou": r.mean_iou })
+}
+
+/// Exact traversability and friction per map cell, from dense surface samples.
+fn cell_truth(samples: &[([f32; 3], SurfaceTruth)], map: &Map) -> HashMap<CellIndex, CellTruth> {
+    let geo = map.geometry();
+    let mut truth: HashMap<CellIndex, CellTruth> = HashMap::new();
+    for &(p, t) in samples {
+        let Ok(c) = geo.cell_of_f32(p) else { continue };
+        let e = truth.entry(c).or_default();
+        if t.traversable {
+            e.traversable += 1;
+        } else {
+            e.untraversable += 1;
+        }
+        if t.friction.is_finite() {
+            e.field_sum += t.friction as f64;
+            e.field_n += 1;
+        }
+    }
+    truth
+}
+
+/// The memoryless baseline of the voxel table: each cell keeps the network's last call.
+fn last_network_call(frames: &[LidarFrame], map: &Map) -> HashMap<CellIndex, bool> {
+    let geo = map.geometry();
+    let mut calls = HashMap::new();
+    for f in frames {
+        let Some(t) = &f.scan.traversability else { continue };
+        for (p, &v) in f.scan.map_points().iter().zip(t) {
+            if let (Ok(c), true) = (geo.cell_of_f32(*p), v.is_finite()) {
+                calls.insert(c, v > 0.5);
+            }
+        }
+    }
+    calls
+}
+
+/// Mean absolute error of the friction layer against the true friction, and of the prior.
+fn friction_error(map: &Map, truth: &HashMap<CellIndex, CellTruth>) -> Value {
+    let Some((l, g)) = map.layer("friction") else { return Value::Null };
+    let mu0 = l.params()["mu0"].as_f64().unwrap_or(0.0);
+    let (mut err, mut prior_err, mut n) = (0.0f64, 0.0f64, 0u64);
+    let mut keys: Vec<&CellIndex> = truth.keys().collect();
+    keys.sort_unstable();
+    for c in keys {
+        let t = truth[c];
+        if t.field_n == 0 {
+            continue;
+        }
+        let (b, i) = map.geometry().locate(*c);
+        let v = l.value(g.cell(b.key(), i));
+        if let (CellState::Observed, Some(m)) = (v.state, v.p) {
+            let gt = t.field_sum / t.field_n as f64;
+            err += (m as f64 - gt).abs();
+            prior_err += (mu0 - gt).abs();
+            n += 1;
+        }
+    }
+    let d = n.max(1) as f64;
+    json!({ "mean_abs_error": err / d, "prior_mean_abs_error": prior_err / d, "cells": n })
+}
+
+fn write_images(out: &Path, map: &Map, samples: &[([f32; 3], SurfaceTruth)], view: &TopDown) -> Result<Vec<String>> {
+    let set = mlmap_datasets::synthetic::label_set();
+    let class_colour = |c: u32| set.color(c).unwrap_or([255, 255, 255]);
+    let mut written = Vec::new();
+    let mut save = |name: &str, img: Option<image::RgbImage>| -> Result<()> {
+        if let Some(img) = img {
+            render::save(&img, &out.join(name))?;
+            written.push(name.to_string());
+        }
+        Ok(())
+    };
+    save(
+        "semantic.png",
+        view.layer(map, "semantic", |v| (v.state == CellState::Occupied).then(|| class_colour(v.class.unwrap_or(0)))),
+    )?;
+    for layer in TRAVERSABILITY_LAYERS {
+        save(&format!("{layer}.png"), view.layer(map, layer, |v| v.p.map(|p| render::red_green(p as f64))))?;
+        // Variance on the paper's [0, 0.25] jet scale.
+        save(
+            &format!("{layer}_variance.png"),
+            view.layer(map, layer, |v| v.variance.map(|x| render::jet(x as f64 / 0.25))),
+        )?;
+    }
+    save("semantic_variance.png", view.layer(map, "semantic", |v| v.variance.map(|x| render::jet(x as f64 / 0.25))))?;
+    save("friction.png", view.layer(map, "friction", |v| v.p.map(|f| render::jet(f as f64))))?;
+    let pos = |p: &[f32; 3]| [p[0] as f64, p[1] as f64, p[2] as f64];
+    save("truth_semantic.png", Some(view.draw(samples.iter().map(|(p, t)| (pos(p), class_colour(t.class))))))?;
+    save(
+        "truth_traversability.png",
+        Some(
+            view.draw(samples.iter().map(|(p, t)| (pos(p), render::red_green(if t.traversable { 1.0 } else { 0.0 })))),
+        ),
+    )?;
+    save(
+        "truth_friction.png",
+        Some(
+            view.draw(
+                samples
+                    .iter()
+                    .filter(|(_, t)| t.friction.is_finite())
+                    .map(|(p, t)| (pos(p), render::jet(t.friction as f64))),
+            ),
+        ),
+    )?;
+    Ok(written)
+}
+
+/// Runs the demo with the built-in configuration (plus `sets`), writing into `out`.
+pub fn run(out: &Path, sets: &[String]) -> Result<DemoOutcome> {
+    let started = Instant::now();
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let cfg = default_config(sets)?;
+    let world = dataset::synthetic_world(&cfg)?;
+    let mut map = setup::new_map(&cfg)?;
+
+    let bar = progress::bar(world.len() as u64, "mapping the synthetic world");
+    let mut frames = Vec::with_capacity(world.len());
+    let t_map = Instant::now();
+    for i in 0..world.len() {
+        let f = world.lidar(i);
+        map.insert(&f.scan).with_context(|| format!("synthetic scan {i}"))?;
+        frames.push(f);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let mapping_seconds = t_map.elapsed().as_secs_f64();
+    let cameras: Vec<CameraFrame> = (0..world.len()).into_par_iter().map(|i| world.camera(i)).collect();
+
+    let reprojection = eval::eval_reprojection(&map, &TRAVERSABILITY_LAYERS, &cameras)?;
+    // Dense enough that every cell and every pixel gets samples.
+    let samples = world.surface_samples(map.geometry().resolution() / 2.0);
+    let truth = cell_truth(&samples, &map);
+    let voxel = eval::eval_voxels(&map, &TRAVERSABILITY_LAYERS, &truth, &last_network_call(&frames, &map))?;
+    let semantic = eval::eval_points_with(&map, "semantic", frames.len(), &[], |i| {
+        Ok((frames[i].scan.clone(), frames[i].truth.iter().map(|t| t.class).collect()))
+    })?;
+    let variance = eval::mean_variance(&map, &TRAVERSABILITY_LAYERS)?;
+
+    let map_path = out.join("map.mlmap");
+    setup::save_map(&map, &map_path)?;
+    let (min, max) = world.extent();
+    let view = TopDown::new(min, max, map.geometry().resolution());
+    let images = write_images(out, &map, &samples, &view)?;
+
+    let mut metrics = json!({
+        "segmentation": row_json(&reprojection.segmentation),
+        "traversability_mapping": row_json(&reprojection.layers[0].1),
+        "semantic_traversability_mapping": row_json(&reprojection.layers[1].1),
+        "pixels": reprojection.samples,
+        "voxel": {
+            "segmentation": row_json(&voxel.segmentation),
+            "traversability_mapping": row_json(&voxel.layers[0].1),
+            "semantic_traversability_mapping": row_json(&voxel.layers[1].1),
+            "cells": voxel.cells,
+        },
+        "semantic_miou": { "segmentation": semantic.input_miou, "mapping": semantic.map_miou },
+        "traversability_variance": {
+            "traversability_mapping": variance[0],
+            "semantic_traversability_mapping": variance[1],
+        },
+        "friction": friction_error(&map, &truth),
+        "map": crate::summary::summarize(&map, Some(&map_path)),
+        "images": images,
+        "scans": world.len(),
+        "mapping_seconds": mapping_seconds,
+        "config": cfg.to_json(),
+    });
+    metrics["seconds"] = json!(started.elapsed().as_secs_f64());
+    let path = out.join("metrics.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&metrics)?)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(DemoOutcome { metrics, map })
+}
+
+/// The metrics as the paper's table.
+pub fn table(m: &Value) -> String {
+    let row = |name: &str, r: &Value| {
+        format!(
+            "{name:<34} {:>8.2} {:>8.2} {:>8.2}\n",
+            r["untraversable_iou"].as_f64().unwrap_or(0.0),
+            r["traversable_iou"].as_f64().unwrap_or(0.0),
+            r["mean_iou"].as_f64().unwrap_or(0.0)
+        )
+    };
+    let mut t = format!("{:<34} {:>8} {:>8} {:>8}\n", "traversability IoU (%)", "untrav.", "trav.", "mean");
+    t.push_str(&format!("reprojection, {} pixels:\n", m["pixels"]));
+    for (k, name) in [
+        ("segmentation", "  single-frame segmentation"),
+        ("traversability_mapping", "  traversability mapping"),
+        ("semantic_traversability_mapping", "  semantic-traversability mapping"),
+    ] {
+        t.push_str(&row(name, &m[k]));
+    }
+    t.push_str(&format!("voxels, {} cells:\n", m["voxel"]["cells"]));
+    for (k, name) in [
+        ("segmentation", "  last network call per cell"),
+        ("traversability_mapping", "  traversability mapping"),
+        ("semantic_traversability_mapping", "  semantic-traversability mapping"),
+    ] {
+        t.push_str(&row(name, &m["voxel"][k]));
+    }
+    t.push_str(&format!(
+        "semantic mIoU (%): segmentation {:.2}, mapping {:.2}\n",
+        m["semantic_miou"]["segmentation"].as_f64().unwrap_or(0.0),
+        m["semantic_miou"]["mapping"].as_f64().unwrap_or(0.0)
+    ));
+    t.push_str(&format!(
+        "mean traversability variance: without coupling {:.5}, with {:.5}\n",
+        m["traversability_variance"]["traversability_mapping"].as_f64().unwrap_or(0.0),
+        m["traversability_variance"]["semantic_traversability_mapping"].as_f64().unwrap_or(0.0)
+    ));
+    t.push_str(&format!(
+        "friction mean abs error: {:.4} (prior {:.4}) over {} cells\n",
+        m["friction"]["mean_abs_error"].as_f64().unwrap_or(0.0),
+        m["friction"]["prior_mean_abs_error"].as_f64().unwrap_or(0.0),
+        m["friction"]["cells"]
+    ));
+    t
+}

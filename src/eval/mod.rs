@@ -1,0 +1,12 @@
+//! Evaluation protocols (design.md §6): point-query mIoU, traversability IoU
+//! by image reprojection or by point query, and voxel IoU against a
+//! ground-truth grid.
+mod binary;
+mod points;
+mod reprojection;
+mod voxel;
+
+pub use binary::{BinaryIou, IouRow};
+pub use points::{eval_points, eval_points_with, ClassScore, Confusion, PointEvaluation};
+pub use reprojection::{eval_reprojection, eval_traversability_points, TraversabilityTable};
+pub use voxel::{eval_voxels, mean_variance, CellTruth, VoxelEvaluation};

@@ -1,0 +1,106 @@
+//! Voxel IoU against a ground-truth grid (the synthetic world's exact
+//! traversability, majority per cell), posterior variance, and the error of a
+//! Gaussian layer against the true field.
+
+use std::collections::HashMap;
+
+use anyhow::{anyhow, Result};
+use mlmap_core::{CellIndex, Map};
+use serde::Serialize;
+
+use super::binary::{BinaryIou, IouRow};
+
+/// Ground truth per cell: counts of traversable / untraversable samples and the field.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CellTruth {
+    pub traversable: u32,
+    pub untraversable: u32,
+    pub field_sum: f64,
+    pub field_n: u32,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct VoxelEvaluation {
+    pub segmentation: IouRow,
+    pub layers: Vec<(String, IouRow)>,
+    pub cells: u64,
+}
+
+/// Voxel IoU on the cells where the truth, the single-frame estimate
+/// (`segmentation`: the last network call per cell) and every layer have a value.
+pub fn eval_voxels(
+    map: &Map,
+    names: &[&str],
+    truth: &HashMap<CellIndex, CellTruth>,
+    segmentation: &HashMap<CellIndex, bool>,
+) -> Result<VoxelEvaluation> {
+    let layers = names
+        .iter()
+        .map(|n| map.layer(n).ok_or_else(|| anyhow!("the map has no layer `{n}`")))
+        .collect::<Result<Vec<_>>>()?;
+    let mut t = vec![BinaryIou::default(); names.len() + 1];
+    let mut keys: Vec<&CellIndex> = truth.keys().collect();
+    keys.sort_unstable();
+    'cells: for c in keys {
+        let ct = truth[c];
+        if ct.traversable == ct.untraversable {
+            continue;
+        }
+        let Some(&seg) = segmentation.get(c) else { continue };
+        let (block, local) = map.geometry().locate(*c);
+        let mut calls = Vec::with_capacity(layers.len());
+        for (l, g) in &layers {
+            let stats = g.cell(block.key(), local);
+            match l.value(stats).p {
+                Some(p) if l.state(stats).is_known() => calls.push(p > 0.5),
+                _ => continue 'cells,
+            }
+        }
+        let gt = ct.traversable > ct.untraversable;
+        t[0].add(gt, seg);
+        for (j, call) in calls.into_iter().enumerate() {
+            t[j + 1].add(gt, call);
+        }
+    }
+    Ok(VoxelEvaluation {
+        segmentation: t[0].row(),
+        layers: names.iter().zip(&t[1..]).map(|(n, r)| (n.to_string(), r.row())).collect(),
+        cells: t[0].total(),
+    })
+}
+
+/// Mean posterior variance of each layer over the cells known in all of them.
+pub fn mean_variance(map: &Map, names: &[&str]) -> Result<Vec<f64>> {
+    let layers = names
+        .iter()
+        .map(|n| map.layer(n).ok_or_else(|| anyhow!("the map has no layer `{n}`")))
+        .collect::<Result<Vec<_>>>()?;
+    let (first, grid) = layers[0];
+    let mut sums = vec![0.0f64; layers.len()];
+    let mut n = 0u64;
+    for (key, data) in grid.iter() {
+        for (i, stats) in data.chunks_exact(grid.channels()).enumerate() {
+            if !first.state(Some(stats)).is_known() {
+                continue;
+            }
+            let vars: Option<Vec<f32>> = layers
+                .iter()
+                .map(|(l, g)| {
+                    let s = g.cell(key, i);
+                    if l.state(s).is_known() {
+                        l.value(s).variance
+                    } else {
+                        None
+                    }
+                })
+                .collect();
+            if let Some(v) = vars {
+                for (s, x) in sums.iter_mut().zip(v) {
+                    *s += x as f64;
+                }
+                n += 1;
+            }
+        }
+    }
+    Ok(sums.into_iter().map(|s| if n == 0 { 0.0 } else { s / n as f64 }).collect())
+}
