@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# The main job, set-up included: builds mlmap and maps the shared toy scans
-# (BKISemanticMapping's annotated simulation), printing the map's table.
+# The main job, set-up included: builds mlmap and runs the whole pipeline on
+# the built-in synthetic world (`mlmap demo`), printing the paper's table and
+# writing the map, metrics.json and PNG images into the given folder.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 cargo build --release --quiet
-./target/release/mlmap run --method config/methods/semantic_bki.yaml \
-  --dataset config/datasets/sim_unstructured_annotated.yaml --out "${1:-demo_out}"
+./target/release/mlmap demo --out "${1:-demo_out}"
