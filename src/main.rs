@@ -86,6 +86,17 @@ enum EvalCommand {
         #[arg(long, default_value = "semantic")]
         layer: String,
     },
+    /// Traversability IoU of single-frame segmentation vs map layers: image
+    /// reprojection on the synthetic world, point queries on LiDAR datasets.
+    Traversability {
+        #[arg(long)]
+        map: PathBuf,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// Traversability layers to score (repeatable).
+        #[arg(long = "layer", default_values = ["traversability", "semantic_traversability"])]
+        layers: Vec<String>,
+    },
 }
 
 fn load_config(a: &ConfigArgs) -> Result<config::RawConfig> {
@@ -184,6 +195,28 @@ fn run(cli: &Cli) -> Result<()> {
                     ));
                 }
                 t
+            });
+        }
+        Command::Eval { what: EvalCommand::Traversability { map, cfg, layers } } => {
+            let c = load_config(cfg)?;
+            let m = setup::load_map(map)?;
+            let names: Vec<&str> = layers.iter().map(String::as_str).collect();
+            let (protocol, t) = eval::traversability_table(&m, &c, &names)?;
+            let row = |r: &eval::IouRow| json!({"untraversable_iou": r.untraversable_iou, "traversable_iou": r.traversable_iou, "mean_iou": r.mean_iou});
+            let mut v = json!({ "protocol": protocol, "samples": t.samples, "segmentation": row(&t.segmentation) });
+            for (n, r) in &t.layers {
+                v[n.as_str()] = row(r);
+            }
+            print(cli.json, &v, || {
+                let mut s = format!("{protocol}, {} samples          untrav.   trav.    mean\n", t.samples);
+                let line = |n: &str, r: &eval::IouRow| {
+                    format!("{n:<28} {:>7.2} {:>7.2} {:>7.2}\n", r.untraversable_iou, r.traversable_iou, r.mean_iou)
+                };
+                s.push_str(&line("segmentation", &t.segmentation));
+                for (n, r) in &t.layers {
+                    s.push_str(&line(n, r));
+                }
+                s
             });
         }
         Command::Bench { cfg } => {

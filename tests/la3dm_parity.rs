@@ -74,3 +74,33 @@ fn semantickitti_s_bki_map_matches_the_original() {
         assert!((v.p.unwrap() as f64 - prob).abs() < 1e-3, "{p:?}: {:?} vs {prob}", v.p);
     }
 }
+
+/// reference-behaviour.md §1.10: the toy map with the toy class sets ({1} vs
+/// {2, 3}) and the coupling on. The draws are random in the original (two runs:
+/// 11,585 / 129 / 118 and 11,615 / 178 / 98 class-1/2/3 cells with P(trav) > 0.5).
+#[test]
+fn toy_coupling_matches_the_original_statistically() {
+    if shared_data("la3dm-sim/sim_unstructured_annotated").is_none() {
+        return;
+    }
+    let layers = "layers=[{type: semantic}, {type: traversability, name: trav, prior_A: 0.001, prior_B: 0.001, \
+                  sources: [{source: semantic, traversable: [1], untraversable: [2, 3]}]}]";
+    let map = map_dataset(&config("semantic_bki.yaml", "sim_unstructured_annotated.yaml", &["compat=la3dm", layers]));
+    let (sem, sg) = map.layer("semantic").unwrap();
+    let (trav, tg) = map.layer("trav").unwrap();
+    let mut traversable = [0usize; 4];
+    for (key, data) in sg.iter() {
+        for (i, s) in data.chunks_exact(sg.channels()).enumerate() {
+            let v = sem.value(Some(s));
+            if v.state != CellState::Occupied {
+                continue;
+            }
+            if trav.value(tg.cell(key, i)).p.is_some_and(|p| p > 0.5) {
+                traversable[v.class.unwrap() as usize] += 1;
+            }
+        }
+    }
+    eprintln!("class 1/2/3 cells with P(trav) > 0.5: {traversable:?}");
+    assert!((11_300..=11_900).contains(&traversable[1]), "{traversable:?}");
+    assert!(traversable[2] < 400 && traversable[3] < 400, "{traversable:?}");
+}

@@ -2,11 +2,13 @@
 //! by image reprojection or by point query, and voxel IoU against a
 //! ground-truth grid.
 mod binary;
+mod dataset_table;
 mod points;
 mod reprojection;
 mod voxel;
 
 pub use binary::{BinaryIou, IouRow};
+pub use dataset_table::traversability_table;
 pub use points::{eval_points, eval_points_with, ClassScore, Confusion, PointEvaluation};
 pub use reprojection::{eval_reprojection, eval_traversability_points, TraversabilityTable};
 pub use voxel::{eval_voxels, mean_variance, CellTruth, VoxelEvaluation};

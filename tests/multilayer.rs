@@ -1,0 +1,156 @@
+//! Layer plugins working together through the orchestrator, on small scans
+//! whose posteriors have closed forms.
+
+use mlmap::core::{
+    Compat, Geometry, KernelForm, KernelTable, Layer, Map, MapParams, PrepareParams, Scan, SparseKernel,
+};
+use mlmap::gaussian::{GaussianLayer, GaussianParams};
+use mlmap::semantic::{SemanticLayer, SemanticParams};
+use mlmap::traversability::{Coupling, Source, TraversabilityLayer, TraversabilityParams};
+
+fn params(compat: Compat) -> MapParams {
+    MapParams {
+        geometry: Geometry::new(0.1, 3).unwrap(),
+        kernel: SparseKernel::new(1.0, 0.3).unwrap(),
+        prepare: PrepareParams { ds_resolution: -1.0, free_resolution: 100.0, max_range: -1.0, compat },
+        seed: 5,
+    }
+}
+
+fn patch(n: usize, z: f32) -> Vec<[f32; 3]> {
+    (0..n).map(|i| [0.03 * (i % 10) as f32, 0.03 * (i / 10) as f32, z]).collect()
+}
+
+#[test]
+fn gaussian_layer_matches_the_closed_form() {
+    let p = GaussianParams { field: "friction".into(), mu0: 0.5, lambda: 2.0, sigma2: 0.01 };
+    let layer = GaussianLayer::new("friction", p.clone(), Compat::Exact).unwrap();
+    let mut map = Map::new(params(Compat::Exact), vec![Box::new(layer) as Box<dyn Layer>]).unwrap();
+    let pts = patch(30, 0.0);
+    let values: Vec<f32> = (0..pts.len()).map(|i| 0.2 + 0.01 * i as f32).collect();
+    let mut scan = Scan::in_map_frame(pts.clone(), [0.0, 0.0, 1.0]);
+    scan.fields.insert("friction".into(), values.clone());
+    map.insert(&scan).unwrap();
+
+    let table = KernelTable::new(&params(Compat::Exact).kernel, KernelForm::Exact);
+    let q = [0.15f64, 0.05, 0.05];
+    let (mut w, mut s) = (0.0f64, 0.0f64);
+    for (pt, f) in pts.iter().zip(&values) {
+        let d2 = (0..3).map(|a| (pt[a] as f64 - q[a]).powi(2)).sum::<f64>();
+        let k = table.at_sq(d2 as f32) as f64;
+        w += k;
+        s += k * *f as f64;
+    }
+    let want_mean = (p.lambda as f64 * p.mu0 as f64 + s) / (p.lambda as f64 + w);
+    let want_var = p.sigma2 as f64 / (p.lambda as f64 + w);
+    let v = map.layer_value_at("friction", q).unwrap().unwrap();
+    assert!((v.p.unwrap() as f64 - want_mean).abs() < 1e-4, "{v:?} vs {want_mean}");
+    assert!((v.variance.unwrap() as f64 - want_var).abs() < 1e-6);
+    // Many consistent measurements pull the mean to the measured value.
+    for _ in 0..50 {
+        let mut scan = Scan::in_map_frame(pts.clone(), [0.0, 0.0, 1.0]);
+        scan.fields.insert("friction".into(), vec![0.8; pts.len()]);
+        map.insert(&scan).unwrap();
+    }
+    let v = map.layer_value_at("friction", q).unwrap().unwrap();
+    assert!((v.p.unwrap() - 0.8).abs() < 0.02, "{v:?}");
+}
+
+fn coupled_map(coupling: Coupling) -> Map {
+    let semantic = SemanticLayer::new(
+        "semantic",
+        SemanticParams { num_class: 4, prior: 0.001, class_names: vec![] },
+        Compat::Exact,
+    )
+    .unwrap();
+    let source =
+        Source::Semantic { layer: "semantic".into(), traversable: vec![1], untraversable: vec![2, 3], coupling };
+    let coupled = TraversabilityParams { prior_a: 0.001, prior_b: 0.001, sources: vec![source] };
+    let network = TraversabilityParams { prior_a: 0.001, prior_b: 0.001, sources: vec![Source::Network] };
+    // Listed before the layer it reads: the orchestrator reorders.
+    let layers: Vec<Box<dyn Layer>> = vec![
+        Box::new(TraversabilityLayer::new("semantic_traversability", coupled, Compat::Exact).unwrap()),
+        Box::new(semantic),
+        Box::new(TraversabilityLayer::new("traversability", network, Compat::Exact).unwrap()),
+    ];
+    Map::new(params(Compat::Exact), layers).unwrap()
+}
+
+fn road_and_wall() -> Scan {
+    let mut pts = patch(100, 0.0);
+    pts.extend(patch(100, 2.0));
+    let mut scan = Scan::in_map_frame(pts, [0.0, 0.0, 1.0]);
+    scan.labels = Some((0..200).map(|i| if i < 100 { 1 } else { 2 }).collect());
+    // The network calls 30 % of the road untraversable.
+    scan.traversability = Some(
+        (0..200)
+            .map(|i| {
+                if i < 100 {
+                    if i % 10 < 3 {
+                        0.0
+                    } else {
+                        1.0
+                    }
+                } else {
+                    0.0
+                }
+            })
+            .collect(),
+    );
+    scan
+}
+
+#[test]
+fn semantic_coupling_follows_the_semantic_posterior() {
+    for coupling in [Coupling::Sample, Coupling::Expected] {
+        let mut map = coupled_map(coupling);
+        assert_eq!(map.layer_names(), vec!["semantic", "semantic_traversability", "traversability"]);
+        for _ in 0..3 {
+            map.insert(&road_and_wall()).unwrap();
+        }
+        let road = map.layer_value_at("semantic_traversability", [0.15, 0.15, 0.05]).unwrap().unwrap();
+        let wall = map.layer_value_at("semantic_traversability", [0.15, 0.15, 2.05]).unwrap().unwrap();
+        let network = map.layer_value_at("traversability", [0.15, 0.15, 0.05]).unwrap().unwrap();
+        assert!(road.p.unwrap() > 0.95, "{coupling:?}: road {road:?}");
+        assert!(wall.p.unwrap() < 0.05, "{coupling:?}: wall {wall:?}");
+        // The network alone keeps its errors; the semantic posterior overrules them.
+        assert!(network.p.unwrap() < 0.9 && network.p.unwrap() < road.p.unwrap(), "{network:?}");
+    }
+}
+
+#[test]
+fn sampled_coupling_depends_on_the_seed_only() {
+    let run = |seed: u64, threads: usize| {
+        let mut p = params(Compat::Exact);
+        p.seed = seed;
+        let mut m = Map::new(p, coupled_layers()).unwrap();
+        let mut scan = road_and_wall();
+        // Ambiguous cells: road and wall labels interleaved.
+        scan.labels = Some((0..200).map(|i| if i % 2 == 0 { 1 } else { 2 }).collect());
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| m.insert(&scan).unwrap());
+        mlmap::core::file::to_bytes(&m)
+    };
+    assert_eq!(run(1, 1), run(1, 2));
+    assert_ne!(run(1, 1), run(2, 1));
+}
+
+fn coupled_layers() -> Vec<Box<dyn Layer>> {
+    let semantic = SemanticLayer::new(
+        "semantic",
+        SemanticParams { num_class: 4, prior: 0.001, class_names: vec![] },
+        Compat::Exact,
+    )
+    .unwrap();
+    let source = Source::Semantic {
+        layer: "semantic".into(),
+        traversable: vec![1],
+        untraversable: vec![2, 3],
+        coupling: Coupling::Sample,
+    };
+    let coupled = TraversabilityParams { prior_a: 0.001, prior_b: 0.001, sources: vec![source] };
+    vec![
+        Box::new(semantic),
+        Box::new(TraversabilityLayer::new("semantic_traversability", coupled, Compat::Exact).unwrap()),
+    ]
+}
