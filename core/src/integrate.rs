@@ -221,7 +221,9 @@ where
     drop(fill);
     let group_slots: Vec<u32> = (0..blocks as u32).filter(|&s| start[s as usize + 1] > start[s as usize]).collect();
 
-    // 4. Fold each block on its own task.
+    // 4. Fold each block on its own task; each point's lattice reach is computed once.
+    let reach_ranges: Vec<[(i32, i32); 3]> =
+        positions.par_iter().map(|p| std::array::from_fn(|a| reach.cell_range(p[a], reach.radius_cells))).collect();
     let coords: Vec<BlockCoord> = group_slots.iter().map(|&s| grid.key_of_slot(s).coord()).collect();
     let channels = grid.channels();
     let views = grid.slots_mut(&group_slots);
@@ -229,12 +231,13 @@ where
     work.into_par_iter().with_min_len(8).for_each(|(g, data)| {
         let s = group_slots[g] as usize;
         let points = &order[start[s] as usize..start[s + 1] as usize];
-        fold_block(&reach, coords[g], channels, data, points, positions, &accumulate);
+        fold_block(&reach, coords[g], channels, data, points, positions, &reach_ranges, &accumulate);
     });
 
     IntegrateReport { pairs: pairs.len(), blocks_touched: group_slots.len(), blocks_created: grid.len() - before }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn fold_block<F>(
     reach: &Reach,
     block: BlockCoord,
@@ -242,6 +245,7 @@ fn fold_block<F>(
     data: &mut [f32],
     points: &[u32],
     positions: &[[f32; 3]],
+    reach_ranges: &[[(i32, i32); 3]],
     accumulate: &F,
 ) where
     F: Fn(&mut [f32], usize, f32),
@@ -250,7 +254,7 @@ fn fold_block<F>(
         let mut scratch = scratch.borrow_mut();
         scratch.clear();
         scratch.resize(data.len(), 0.0);
-        fold_points(reach, block, channels, &mut scratch, points, positions, accumulate);
+        fold_points(reach, block, channels, &mut scratch, points, positions, reach_ranges, accumulate);
         // One sequential pass over the block: the map is far larger than the
         // caches, and scattered per-cell updates of it were memory-latency bound.
         for (d, s) in data.iter_mut().zip(scratch.iter()) {
@@ -264,6 +268,7 @@ thread_local! {
     static SCRATCH: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
+#[allow(clippy::too_many_arguments)]
 fn fold_points<F>(
     reach: &Reach,
     block: BlockCoord,
@@ -271,6 +276,7 @@ fn fold_points<F>(
     data: &mut [f32],
     points: &[u32],
     positions: &[[f32; 3]],
+    reach_ranges: &[[(i32, i32); 3]],
     accumulate: &F,
 ) where
     F: Fn(&mut [f32], usize, f32),
@@ -287,28 +293,29 @@ fn fold_points<F>(
         }
     }
     let ell_sq = table.support_sq();
-    let clamp = |(lo, hi): (i32, i32), a: usize| ((lo - first[a]).max(0) as usize, (hi - first[a]).min(n - 1));
     // Squared offsets from the point to the block's cell centres, per axis.
     let mut sq = [[0f32; MAX_N]; 3];
     for &i in points {
         let i = i as usize;
         let p = positions[i];
-        let mut range = [(0usize, -1i32); 3];
+        let mut range = [(0usize, 0usize); 3];
+        let mut empty = false;
         for a in 0..3 {
-            let (lo, hi) = clamp(reach.cell_range(p[a], reach.radius_cells), a);
-            for l in lo..=hi.max(-1) as usize {
-                if (l as i32) > hi {
-                    break;
+            let (lo, hi) = reach_ranges[i][a];
+            let (lo, hi) = ((lo - first[a]).max(0), (hi - first[a]).min(n - 1));
+            empty |= lo > hi;
+            if !empty {
+                for l in lo as usize..=hi as usize {
+                    let d = centres[a][l] - p[a];
+                    sq[a][l] = d * d;
                 }
-                let d = centres[a][l] - p[a];
-                sq[a][l] = d * d;
             }
-            range[a] = (lo, hi);
+            range[a] = (lo.max(0) as usize, hi.max(0) as usize);
         }
-        if range.iter().any(|&(lo, hi)| (lo as i32) > hi) {
+        if empty {
             continue;
         }
-        let [(xl, xh), (yl, yh), (zl, zh)] = range.map(|(lo, hi)| (lo, hi as usize));
+        let [(xl, xh), (yl, yh), (zl, zh)] = range;
         for lz in zl..=zh {
             let z2 = sq[2][lz];
             if z2 >= ell_sq {
