@@ -250,37 +250,6 @@ fn fold_block<F>(
 ) where
     F: Fn(&mut [f32], usize, f32),
 {
-    SCRATCH.with(|scratch| {
-        let mut scratch = scratch.borrow_mut();
-        scratch.clear();
-        scratch.resize(data.len(), 0.0);
-        fold_points(reach, block, channels, &mut scratch, points, positions, reach_ranges, accumulate);
-        // One sequential pass over the block: the map is far larger than the
-        // caches, and scattered per-cell updates of it were memory-latency bound.
-        for (d, s) in data.iter_mut().zip(scratch.iter()) {
-            *d += *s;
-        }
-    });
-}
-
-thread_local! {
-    /// Per-thread accumulator of one block's evidence for the current scan.
-    static SCRATCH: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
-}
-
-#[allow(clippy::too_many_arguments)]
-fn fold_points<F>(
-    reach: &Reach,
-    block: BlockCoord,
-    channels: usize,
-    data: &mut [f32],
-    points: &[u32],
-    positions: &[[f32; 3]],
-    reach_ranges: &[[(i32, i32); 3]],
-    accumulate: &F,
-) where
-    F: Fn(&mut [f32], usize, f32),
-{
     let geometry = reach.geometry;
     let table = reach.table;
     let n = geometry.cells_per_axis();
