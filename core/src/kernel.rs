@@ -126,8 +126,10 @@ impl KernelTable {
     #[inline(always)]
     fn interpolate(&self, d2: f32) -> f32 {
         let x = (d2 * self.scale).min(TABLE_INTERVALS as f32 + 1.0);
-        let i = x as usize;
+        // Through i32: float ↔ u64 conversions take a dozen instructions on x86-64.
+        let i = x as i32;
         let f = x - i as f32;
+        let i = i.max(0) as usize;
         let (a, b) = (self.values[i], self.values[i + 1]);
         a + f * (b - a)
     }

@@ -27,6 +27,27 @@ impl CellState {
     pub fn is_known(self) -> bool {
         self != CellState::Unknown
     }
+
+    /// The lowercase name used in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            CellState::Unknown => "unknown",
+            CellState::Free => "free",
+            CellState::Occupied => "occupied",
+            CellState::Observed => "observed",
+        }
+    }
+}
+
+/// The most probable class of a Dirichlet (`prior + evidence`), ties to the first class.
+pub fn categorical_argmax(evidence: &[f32], prior: f32) -> usize {
+    let mut best = 0;
+    for (c, &e) in evidence.iter().enumerate() {
+        if e + prior > evidence[best] + prior {
+            best = c;
+        }
+    }
+    best
 }
 
 /// A cell's posterior in a layer-independent form.

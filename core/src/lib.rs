@@ -37,7 +37,7 @@ pub use geometry::{BlockCoord, BlockKey, CellIndex, Geometry};
 pub use grid::LayerGrid;
 pub use integrate::{integrate, IntegrateReport, Support};
 pub use kernel::{KernelForm, KernelTable, SparseKernel};
-pub use layer::{CellState, CellValue, Layer, LayerView, Posterior, UpdateContext};
+pub use layer::{categorical_argmax, CellState, CellValue, Layer, LayerView, Posterior, UpdateContext};
 pub use map::{InsertReport, LayerSummary, Map, MapParams, MapSummary};
 pub use prepare::{prepare, PrepareParams, PreparedScan};
 pub use scan::Scan;

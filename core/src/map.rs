@@ -12,7 +12,7 @@ use crate::geometry::{BlockKey, CellIndex, Geometry};
 use crate::grid::LayerGrid;
 use crate::integrate::IntegrateReport;
 use crate::kernel::{KernelForm, KernelTable, SparseKernel};
-use crate::layer::{CellState, CellValue, Layer, LayerView, UpdateContext};
+use crate::layer::{categorical_argmax, CellState, CellValue, Layer, LayerView, Posterior, UpdateContext};
 use crate::prepare::{prepare, PrepareParams, PreparedScan};
 use crate::scan::Scan;
 
@@ -338,30 +338,31 @@ impl Map {
             .layers()
             .map(|(l, g)| {
                 let c = g.channels();
-                let (states, classes) = g
+                // Counted per block without allocating: state via `Layer::state`,
+                // the class of OCCUPIED categorical cells from the posterior.
+                let (counts, classes) = g
                     .iter()
                     .collect::<Vec<_>>()
                     .par_iter()
                     .map(|(_, data)| {
-                        let mut s = BTreeMap::<String, usize>::new();
+                        let mut s = [0usize; 4];
                         let mut k = BTreeMap::<u32, usize>::new();
                         for cell in data.chunks_exact(c) {
-                            let v = l.value(Some(cell));
-                            let name = serde_json::to_value(v.state).expect("state serialises");
-                            *s.entry(name.as_str().unwrap_or("?").to_string()).or_default() += 1;
-                            if v.state == CellState::Occupied {
-                                if let Some(cls) = v.class {
-                                    *k.entry(cls).or_default() += 1;
+                            let state = l.state(Some(cell));
+                            s[state as usize] += 1;
+                            if state == CellState::Occupied {
+                                if let Posterior::Categorical { evidence, prior } = l.posterior(cell) {
+                                    *k.entry(categorical_argmax(evidence, prior) as u32).or_default() += 1;
                                 }
                             }
                         }
                         (s, k)
                     })
                     .reduce(
-                        || (BTreeMap::new(), BTreeMap::new()),
+                        || ([0usize; 4], BTreeMap::new()),
                         |(mut s1, mut k1), (s2, k2)| {
-                            for (a, b) in s2 {
-                                *s1.entry(a).or_default() += b;
+                            for (a, b) in s1.iter_mut().zip(s2) {
+                                *a += b;
                             }
                             for (a, b) in k2 {
                                 *k1.entry(a).or_default() += b;
@@ -369,6 +370,11 @@ impl Map {
                             (s1, k1)
                         },
                     );
+                let states = [CellState::Unknown, CellState::Free, CellState::Occupied, CellState::Observed]
+                    .into_iter()
+                    .filter(|st| counts[*st as usize] > 0)
+                    .map(|st| (st.name().to_string(), counts[st as usize]))
+                    .collect();
                 LayerSummary {
                     name: l.name().to_string(),
                     kind: l.kind().to_string(),

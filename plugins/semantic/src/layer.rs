@@ -1,8 +1,8 @@
 //! The semantic layer as a map plugin.
 
 use mlmap_core::{
-    CellState, CellValue, Compat, IntegrateReport, Layer, LayerGrid, MapError, Posterior, PreparedScan, Result,
-    UpdateContext,
+    categorical_argmax, CellState, CellValue, Compat, IntegrateReport, Layer, LayerGrid, MapError, Posterior,
+    PreparedScan, Result, UpdateContext,
 };
 
 use crate::params::SemanticParams;
@@ -84,14 +84,7 @@ impl Layer for SemanticLayer {
         if self.compat == Compat::Exact && !e.iter().any(|&v| v > 0.0) {
             return CellState::Unknown;
         }
-        // The same argmax as `dirichlet_value` (ties to the first class, prior added).
-        let prior = self.params.prior;
-        let mut best = 0;
-        for (c, &v) in e.iter().enumerate() {
-            if v + prior > e[best] + prior {
-                best = c;
-            }
-        }
+        let best = categorical_argmax(e, self.params.prior);
         if best == 0 {
             CellState::Free
         } else {

@@ -1,6 +1,6 @@
 //! From Dirichlet evidence to class, probabilities, state and variance.
 
-use mlmap_core::{CellState, CellValue};
+use mlmap_core::{categorical_argmax, CellState, CellValue};
 
 /// A cell's value from its class evidence. `known` says whether the cell
 /// counts as observed (in `la3dm` mode every cell of a touched block does).
@@ -9,13 +9,7 @@ pub fn dirichlet_value(evidence: &[f32], prior: f32, known: bool) -> CellValue {
         return CellValue::unknown();
     }
     let total: f32 = evidence.iter().map(|e| e + prior).sum();
-    // argmax over the concentrations (ties to the first class), as `SemanticLayer::state`.
-    let mut class = 0;
-    for (c, &e) in evidence.iter().enumerate() {
-        if e + prior > evidence[class] + prior {
-            class = c;
-        }
-    }
+    let class = categorical_argmax(evidence, prior);
     let probabilities: Vec<f32> = evidence.iter().map(|e| (e + prior) / total).collect();
     let p = probabilities[class];
     CellValue {
