@@ -12,6 +12,14 @@ use crate::error::{read_text, DatasetError};
 /// The shipped SemanticKITTI label set (20 train ids).
 const SEMANTICKITTI_YAML: &str = include_str!("../../config/labels/semantickitti.yaml");
 
+/// The label sets shipped in `config/labels/`, built into the binary: (name, YAML).
+const BUILTIN: [(&str, &str); 4] = [
+    ("semantickitti", SEMANTICKITTI_YAML),
+    ("cityscapes", include_str!("../../config/labels/cityscapes.yaml")),
+    ("nclt", include_str!("../../config/labels/nclt.yaml")),
+    ("tartanair", include_str!("../../config/labels/tartanair.yaml")),
+];
+
 /// One class: its id (0..num_classes, in order), name and RGB display colour.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -42,6 +50,20 @@ impl LabelSet {
     pub fn semantickitti() -> LabelSet {
         LabelSet::from_yaml(Path::new("config/labels/semantickitti.yaml (built in)"), SEMANTICKITTI_YAML)
             .expect("the built-in SemanticKITTI label file is valid (checked by a unit test)")
+    }
+
+    /// A label set shipped in `config/labels/` by name (`semantickitti`,
+    /// `cityscapes`, `nclt`, `tartanair`).
+    pub fn builtin(name: &str) -> Option<LabelSet> {
+        BUILTIN.iter().find(|(n, _)| *n == name).map(|(n, text)| {
+            LabelSet::from_yaml(Path::new(&format!("config/labels/{n}.yaml (built in)")), text)
+                .expect("built-in label files are valid (checked by a unit test)")
+        })
+    }
+
+    /// Names of the built-in label sets.
+    pub fn builtin_names() -> Vec<&'static str> {
+        BUILTIN.iter().map(|(n, _)| *n).collect()
     }
 
     /// Reads and checks a label YAML file.
@@ -121,6 +143,15 @@ impl LabelSet {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_builtin_label_set_parses() {
+        for n in LabelSet::builtin_names() {
+            let set = LabelSet::builtin(n).unwrap();
+            assert!(set.num_classes() >= 2, "{n}");
+        }
+        assert!(LabelSet::builtin("nope").is_none());
+    }
 
     #[test]
     fn built_in_semantickitti_set_is_valid_and_follows_the_benchmark_map() {

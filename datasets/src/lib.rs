@@ -49,6 +49,7 @@ pub mod pcd;
 pub mod pcd_sequence;
 pub mod source;
 pub mod synthetic;
+pub mod tartanair;
 
 #[cfg(test)]
 mod test_data;
@@ -59,3 +60,4 @@ pub use labels::{LabelClass, LabelSet};
 pub use pcd::{parse_pcd, read_pcd, read_pcd_header, write_pcd, PcdEncoding, PcdField, PcdHeader, ScalarKind};
 pub use pcd_sequence::PcdSequence;
 pub use source::ScanSource;
+pub use tartanair::{TartanAir, TartanAirOptions, TartanFrame};
