@@ -4,7 +4,9 @@ use std::path::PathBuf;
 
 use anyhow::{anyhow, bail, Context, Result};
 use mlmap_datasets::synthetic::{SyntheticConfig, SyntheticWorld};
-use mlmap_datasets::{LabelSet, PcdSequence, ScanSource, SemanticKitti, SemanticKittiOptions};
+use mlmap_datasets::{
+    LabelSet, PcdSequence, ScanSource, SemanticKitti, SemanticKittiOptions, TartanAir, TartanAirOptions,
+};
 
 use crate::config::RawConfig;
 
@@ -21,7 +23,7 @@ pub fn format(cfg: &RawConfig) -> Result<String> {
 /// The configured label set: `label_set` (a built-in name or a file), else the format's own.
 pub fn label_set(cfg: &RawConfig) -> Result<Option<LabelSet>> {
     match cfg.get("label_set").and_then(|v| v.as_str()) {
-        Some(name @ ("semantickitti" | "synthetic")) => Ok(Some(label_set_named(cfg, name)?)),
+        Some(name) if name == "synthetic" || LabelSet::builtin(name).is_some() => Ok(Some(label_set_named(cfg, name)?)),
         Some(_) => {
             let p = cfg.path("label_set").expect("string value");
             Ok(Some(LabelSet::from_file(&p).with_context(|| format!("label set {}", p.display()))?))
@@ -33,20 +35,22 @@ pub fn label_set(cfg: &RawConfig) -> Result<Option<LabelSet>> {
     }
 }
 
-/// A label set by built-in name (`semantickitti`) or by file: a path relative to
-/// the working directory, or a file name under `config/labels/`.
+/// A label set by built-in name (`semantickitti`, `cityscapes`, `nclt`,
+/// `tartanair`, `synthetic`) or by file (relative to the configuration file
+/// that named it, or to the working directory).
 pub fn label_set_named(cfg: &RawConfig, name: &str) -> Result<LabelSet> {
-    match name {
-        "semantickitti" => return Ok(LabelSet::semantickitti()),
-        "synthetic" => return Ok(mlmap_datasets::synthetic::label_set()),
-        _ => {}
+    if name == "synthetic" {
+        return Ok(mlmap_datasets::synthetic::label_set());
     }
-    let direct = PathBuf::from(name);
-    let in_repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/labels").join(format!("{name}.yaml"));
+    if let Some(set) = LabelSet::builtin(name) {
+        return Ok(set);
+    }
     let from_cfg = cfg.path("label_set").filter(|p| p.ends_with(name));
-    let path = [Some(direct), from_cfg, Some(in_repo)].into_iter().flatten().find(|p| p.is_file());
-    let path = path.ok_or_else(|| {
-        anyhow!("label set `{name}` not found (a built-in name, a file, or config/labels/{name}.yaml)")
+    let path = [from_cfg, Some(PathBuf::from(name))].into_iter().flatten().find(|p| p.is_file()).ok_or_else(|| {
+        anyhow!(
+            "label set `{name}` not found: not a built-in ({}, synthetic) nor a file",
+            LabelSet::builtin_names().join(", ")
+        )
     })?;
     LabelSet::from_file(&path).with_context(|| format!("label set {}", path.display()))
 }
@@ -169,6 +173,21 @@ fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
             Box::new(SemanticKitti::open(dir(cfg)?, options)?)
         }
         "synthetic" => Box::new(synthetic_world(cfg)?),
-        other => bail!("unknown dataset format `{other}` (known: pcd, semantickitti, synthetic)"),
+        "tartanair" => {
+            let d = TartanAirOptions::default();
+            let folder = |k: &str| cfg.get(k).and_then(|v| v.as_str()).map(|s| s.trim_end_matches('/').to_string());
+            let options = TartanAirOptions {
+                fx: cfg.f64_or("fx", d.fx),
+                fy: cfg.f64_or("fy", d.fy),
+                cx: cfg.f64_or("cx", d.cx),
+                cy: cfg.f64_or("cy", d.cy),
+                max_depth: cfg.f64_or("max_range", d.max_depth as f64).max(0.0) as f32,
+                semantic_folder: folder("semantic_img_folder"),
+                traversability_folder: folder("traversability_img_folder"),
+                ..d
+            };
+            Box::new(TartanAir::open(dir(cfg)?, options)?)
+        }
+        other => bail!("unknown dataset format `{other}` (known: pcd, semantickitti, synthetic, tartanair)"),
     })
 }

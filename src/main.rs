@@ -72,10 +72,69 @@ enum Command {
     },
     /// Parameters, layers, cell counts and memory of a map file.
     Info { map: PathBuf },
+    /// Export a map: OctoMap .bt / .ot, PLY of cell centres, top-down PNG (see src/export/mod.rs).
+    Export {
+        map: PathBuf,
+        /// bt | ot | ply | png.
+        #[arg(long)]
+        format: String,
+        /// Layer to export (default: by format; PLY: all layers).
+        #[arg(long)]
+        layer: Option<String>,
+        /// occupancy | class | mean | variance (default: by the layer's kind).
+        #[arg(long)]
+        field: Option<String>,
+        /// Label set for class colours (built-in name, file, or config/labels/NAME.yaml).
+        #[arg(long)]
+        labels: Option<String>,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// OctoMap baseline: map the scans with liboctomap's insertPointCloud (same
+    /// resolution and max_range), write FILE (.bt, or .ot by its name), report ms per scan.
+    Octomap {
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        model: mlmap::octomap_baseline::SensorModelArgs,
+    },
+    /// Self-supervised traversability labels: elevation map from the scans, slope/step/roughness
+    /// filters, projection into the camera frames (synthetic world), IoU against the ground truth;
+    /// writes label PNGs, grid PNGs and DIR/summary.json. `--set label.window=N|all`,
+    /// `label.semantic=none|pixel|cells`, `label.drift_seed=N`, ... (see src/label.rs).
+    Label {
+        /// Dataset YAML (synthetic, semantickitti or `format: tartanair` with `dir`).
+        #[arg(long)]
+        dataset: PathBuf,
+        /// Labelling config YAML (config/labeling/*.yaml); default by dataset.
+        #[arg(long)]
+        method: Option<PathBuf>,
+        /// Override a dataset parameter or a `label.*` option: --set key=value (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 #[derive(Subcommand)]
 enum EvalCommand {
+    /// Occupancy precision/recall/F1/IoU and unknown share against an OctoMap truth (.bt/.ot).
+    Occupancy {
+        #[arg(long)]
+        truth: PathBuf,
+        /// An mlmap map (its occupancy layer, else its semantic layer).
+        #[arg(long, required_unless_present = "octomap", conflicts_with = "octomap")]
+        map: Option<PathBuf>,
+        /// An OctoMap .bt / .ot file.
+        #[arg(long)]
+        octomap: Option<PathBuf>,
+        /// Layer of --map to score.
+        #[arg(long)]
+        layer: Option<String>,
+    },
     /// Point-query mIoU (S-BKI protocol) against the dataset's ground truth.
     Points {
         #[arg(long)]
@@ -233,6 +292,23 @@ fn run(cli: &Cli) -> Result<()> {
                     r.scans, r.threads, r.layers, r.per_scan_ms.median, r.per_scan_ms.min, r.per_scan_ms.max, r.peak_rss_mb, r.blocks, r.cells, r.bytes_per_cell
                 )
             });
+        }
+        Command::Label { dataset, method, sets, out } => {
+            let v = mlmap::label::run(dataset, method.as_deref(), sets, out)?;
+            print(cli.json, &v, || format!("{}{}", mlmap::label::table(&v), mlmap::label::written_to(out, &v)));
+        }
+        Command::Export { map, format, layer, field, labels, out } => {
+            let (v, human) = mlmap::export::run_cli(map, format, layer, field, labels, out)?;
+            print(cli.json, &v, || human);
+        }
+        Command::Octomap { cfg, out, model } => {
+            let c = load_config(cfg)?;
+            let (v, human) = mlmap::octomap_baseline::run_cli(&c, model, out)?;
+            print(cli.json, &v, || human);
+        }
+        Command::Eval { what: EvalCommand::Occupancy { truth, map, octomap, layer } } => {
+            let (v, human) = eval::run_occupancy_cli(truth, map.as_deref(), octomap.as_deref(), layer.as_deref())?;
+            print(cli.json, &v, || human);
         }
         Command::Info { map } => {
             let m = setup::load_map(map)?;

@@ -3,12 +3,16 @@
 //! ground-truth grid.
 mod binary;
 mod dataset_table;
+mod occupancy;
 mod points;
 mod reprojection;
 mod voxel;
 
 pub use binary::{BinaryIou, IouRow};
 pub use dataset_table::traversability_table;
+pub use occupancy::{
+    eval_occupancy, eval_occupancy_map, eval_occupancy_octree, run_occupancy_cli, ClassMetrics, OccupancyEvaluation,
+};
 pub use points::{eval_points, eval_points_with, ClassScore, Confusion, PointEvaluation};
 pub use reprojection::{eval_reprojection, eval_traversability_points, TraversabilityTable};
 pub use voxel::{eval_voxels, mean_variance, CellTruth, VoxelEvaluation};
