@@ -154,3 +154,33 @@ fn coupled_layers() -> Vec<Box<dyn Layer>> {
         Box::new(TraversabilityLayer::new("semantic_traversability", coupled, Compat::Exact).unwrap()),
     ]
 }
+
+#[test]
+fn a_gaussian_layer_feeds_traversability_through_its_interval_probability() {
+    let friction = GaussianLayer::new(
+        "friction",
+        GaussianParams { field: "friction".into(), mu0: 0.5, lambda: 0.1, sigma2: 0.0025 },
+        Compat::Exact,
+    )
+    .unwrap();
+    let source = Source::Gaussian { layer: "friction".into(), low: 0.4, high: 10.0, coupling: Coupling::Expected };
+    let trav = TraversabilityLayer::new(
+        "friction_traversability",
+        TraversabilityParams { prior_a: 0.001, prior_b: 0.001, sources: vec![source] },
+        Compat::Exact,
+    )
+    .unwrap();
+    let mut map = Map::new(params(Compat::Exact), vec![Box::new(trav), Box::new(friction)]).unwrap();
+    // Grippy ground (0.8) at z = 0, slippery ground (0.1) at z = 2.
+    let mut pts = patch(100, 0.0);
+    pts.extend(patch(100, 2.0));
+    let mut scan = Scan::in_map_frame(pts, [0.0, 0.0, 1.0]);
+    scan.fields.insert("friction".into(), (0..200).map(|i| if i < 100 { 0.8 } else { 0.1 }).collect());
+    for _ in 0..3 {
+        map.insert(&scan).unwrap();
+    }
+    let grippy = map.layer_value_at("friction_traversability", [0.15, 0.15, 0.05]).unwrap().unwrap();
+    let slippery = map.layer_value_at("friction_traversability", [0.15, 0.15, 2.05]).unwrap().unwrap();
+    assert!(grippy.p.unwrap() > 0.95, "{grippy:?}");
+    assert!(slippery.p.unwrap() < 0.05, "{slippery:?}");
+}
