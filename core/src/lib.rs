@@ -14,6 +14,10 @@
 //! let k = SparseKernel::new(1.0, 1.0).unwrap();
 //! assert!((k.value(0.5) - 0.1667).abs() < 1e-4);
 //! ```
+// `!(x > 0.0)`-style checks are deliberate: they also reject NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Lattice loops index several per-axis arrays with one counter.
+#![allow(clippy::needless_range_loop)]
 pub mod compat;
 pub mod error;
 pub mod file;

@@ -11,6 +11,8 @@
 //! let layer = OccupancyLayer::new("occupancy", OccupancyParams::default(), Compat::Exact).unwrap();
 //! assert_eq!(layer.value(Some(&[5.0, 0.0])).state, CellState::Occupied);
 //! ```
+// `!(x > 0.0)`-style checks are deliberate: they also reject NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 mod layer;
 mod params;
 mod posterior;

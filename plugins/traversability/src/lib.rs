@@ -21,6 +21,8 @@
 //! let layer = TraversabilityLayer::new("traversability", p, Compat::Exact).unwrap();
 //! assert!(layer.value(Some(&[3.0, 1.0])).p.unwrap() > 0.7);
 //! ```
+// `!(x > 0.0)`-style checks are deliberate: they also reject NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 mod layer;
 mod params;
 mod pseudo;
