@@ -54,7 +54,12 @@ fn empty_scans_and_nan_points_are_skipped() {
 
 #[test]
 fn coordinates_outside_the_key_range_are_an_error() {
-    let Some(mut map) = toy_map() else { return };
+    // Without a range limit (in exact mode returns beyond max_range are simply dropped).
+    if shared_data("la3dm-sim/sim_unstructured_annotated").is_none() {
+        return;
+    }
+    let mut map =
+        map_dataset(&config("semantic_bki.yaml", "sim_unstructured_annotated.yaml", &["scan_num=3", "max_range=-1"]));
     let before = file::to_bytes(&map);
     let mut scan = Scan::in_map_frame(vec![[1.0, 1.0, 0.2], [1.0e6, 0.0, 0.0]], [0.0; 3]);
     scan.labels = Some(vec![1, 1]);

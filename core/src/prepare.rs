@@ -122,8 +122,23 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
         });
     }
 
-    let world = scan.map_points();
-    let keep: Vec<usize> = (0..n).filter(|&i| world[i].iter().all(|v| v.is_finite())).collect();
+    let world: Vec<[f32; 3]> = if scan.to_map.is_identity() {
+        scan.points.clone()
+    } else {
+        scan.points.par_iter().map(|&p| scan.to_map.apply_f32(p)).collect()
+    };
+    // exact: `max_range` is a property of each return, applied before
+    // downsampling; la3dm keeps every point (its traversability input ignores
+    // the range) and applies the range to voxel centroids, as the original.
+    let max_sq = params.max_range * params.max_range;
+    let within = |p: &[f32; 3]| {
+        let d2: f64 = (0..3).map(|a| (p[a] as f64 - origin[a] as f64).powi(2)).sum();
+        params.max_range <= 0.0 || d2 <= max_sq
+    };
+    let range_first = params.compat == Compat::Exact;
+    let finite: Vec<bool> = world.par_iter().map(|p| p.iter().all(|v| v.is_finite())).collect();
+    let keep: Vec<usize> =
+        (0..n).into_par_iter().filter(|&i| finite[i] && (!range_first || within(&world[i]))).collect();
     if let Some(&bad) = keep.iter().find(|&&i| !geometry.in_range(world[i])) {
         let p = world[bad];
         return Err(MapError::BadScan {
@@ -137,6 +152,7 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
             ),
         });
     }
+    let dropped_non_finite = finite.iter().filter(|f| !**f).count();
     let pick_f = |v: &Vec<f32>| keep.iter().map(|&i| v[i]).collect::<Vec<f32>>();
     let raw = PointCloud {
         positions: keep.iter().map(|&i| world[i]).collect(),
@@ -147,15 +163,7 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
     let down = downsample(&raw, params.ds_resolution)?;
     let hits = down.cloud;
 
-    let max_sq = params.max_range * params.max_range;
-    let in_range: Vec<bool> = hits
-        .positions
-        .iter()
-        .map(|p| {
-            let d2: f64 = (0..3).map(|a| (p[a] as f64 - origin[a] as f64).powi(2)).sum();
-            params.max_range <= 0.0 || d2 <= max_sq
-        })
-        .collect();
+    let in_range: Vec<bool> = hits.positions.par_iter().map(within).collect();
 
     let with_origin = params.compat == Compat::La3dm;
     let samples: Vec<[f32; 3]> = hits
@@ -180,7 +188,7 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
         free,
         raw_positions: raw.positions,
         raw_voxel: down.voxel_of_point,
-        dropped_non_finite: n - keep.len(),
+        dropped_non_finite,
     })
 }
 
@@ -211,12 +219,15 @@ mod tests {
         let g = Geometry::new(0.1, 3).unwrap();
         let mut scan = Scan::in_map_frame(vec![[1.0, 0.0, 0.0], [f32::NAN, 0.0, 0.0], [9.0, 0.0, 0.0]], [0.0; 3]);
         scan.labels = Some(vec![1, 2, 3]);
+        // exact: the 9 m return is beyond max_range and dropped before downsampling.
         let p = prepare(&scan, 0, &params(Compat::Exact), &g).unwrap();
         assert_eq!(p.dropped_non_finite, 1);
-        assert_eq!(p.hits.len(), 2);
-        assert_eq!(p.in_range, vec![true, false]);
+        assert_eq!(p.hits.len(), 1);
+        assert_eq!(p.in_range, vec![true]);
         assert_eq!(p.free.len(), 2); // 0.5 and 1.0 - 0.5 on the first beam
+                                     // la3dm keeps it (its traversability input ignores the range) but gives it no free samples.
         let la = prepare(&scan, 0, &params(Compat::La3dm), &g).unwrap();
+        assert_eq!(la.in_range, vec![true, false]);
         assert_eq!(la.free.len(), 3); // plus the origin, once (voxel-merged duplicates stay separate without ds)
     }
 
@@ -227,6 +238,10 @@ mod tests {
         scan.labels = Some(vec![1, 2]);
         assert!(prepare(&scan, 3, &params(Compat::Exact), &g).unwrap_err().to_string().contains("scan 3"));
         let scan = Scan::in_map_frame(vec![[1.0e9, 0.0, 0.0]], [0.0; 3]);
-        assert!(prepare(&scan, 0, &params(Compat::Exact), &g).is_err());
+        let unlimited = PrepareParams { max_range: -1.0, ..params(Compat::Exact) };
+        assert!(prepare(&scan, 0, &unlimited, &g).is_err());
+        assert!(prepare(&scan, 0, &params(Compat::La3dm), &g).is_err());
+        // Beyond max_range in exact mode: dropped like any far return.
+        assert_eq!(prepare(&scan, 0, &params(Compat::Exact), &g).unwrap().hits.len(), 0);
     }
 }
