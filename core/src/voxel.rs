@@ -116,33 +116,40 @@ pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<Downsampled> {
         })
         .collect::<Result<_>>()?;
     // Dense keys over the scan's voxel bounding box, in (x, y, z) order, then a linear-time sort.
-    let mut lo = [i64::MAX; 3];
-    let mut hi = [i64::MIN; 3];
-    for c in &cells {
-        for a in 0..3 {
-            lo[a] = lo[a].min(c[a]);
-            hi[a] = hi[a].max(c[a]);
-        }
-    }
-    let span = |a: usize| (hi[a] - lo[a] + 1) as u64;
+    let (lo, hi) = cells
+        .par_iter()
+        .fold(
+            || ([i64::MAX; 3], [i64::MIN; 3]),
+            |(mut lo, mut hi), c| {
+                for a in 0..3 {
+                    lo[a] = lo[a].min(c[a]);
+                    hi[a] = hi[a].max(c[a]);
+                }
+                (lo, hi)
+            },
+        )
+        .reduce(
+            || ([i64::MAX; 3], [i64::MIN; 3]),
+            |(l1, h1), (l2, h2)| (std::array::from_fn(|a| l1[a].min(l2[a])), std::array::from_fn(|a| h1[a].max(h2[a]))),
+        );
+    let (sy, sz) = ((hi[1] - lo[1] + 1) as u64, (hi[2] - lo[2] + 1) as u64);
     let mut order: Vec<(u64, u32)> = cells
-        .iter()
+        .par_iter()
         .enumerate()
-        .map(|(i, c)| {
-            ((((c[0] - lo[0]) as u64 * span(1)) + (c[1] - lo[1]) as u64) * span(2) + (c[2] - lo[2]) as u64, i as u32)
-        })
+        .map(|(i, c)| ((((c[0] - lo[0]) as u64 * sy) + (c[1] - lo[1]) as u64) * sz + (c[2] - lo[2]) as u64, i as u32))
         .collect();
     drop(cells);
     sort_pairs(&mut order);
 
-    let mut starts: Vec<usize> = Vec::new();
+    let mut starts: Vec<usize> = Vec::with_capacity(order.len() / 2 + 1);
     for (i, w) in order.iter().enumerate() {
         if i == 0 || w.0 != order[i - 1].0 {
             starts.push(i);
         }
     }
     starts.push(order.len());
-    let members: Vec<u32> = order.iter().map(|&(_, i)| i).collect();
+    let members: Vec<u32> = order.par_iter().map(|&(_, i)| i).collect();
+    drop(order);
     let groups: Vec<&[u32]> = starts.windows(2).map(|w| &members[w[0]..w[1]]).collect();
 
     let positions = groups
