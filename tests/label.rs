@@ -154,3 +154,30 @@ fn tartanair_frames_get_labels_when_the_data_is_present() {
         assert!(out.join(f).is_file(), "{f} missing");
     }
 }
+
+/// With an `image_2` folder, the KITTI grid is projected into the images: here
+/// blank stand-in images (the shared data has none) with KITTI 08's calibration.
+#[test]
+fn kitti_labels_are_projected_into_image_2_when_it_exists() {
+    let Some(seq) = common::shared_data("semantickitti/sequences/08") else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let s = dir.path().join("seq");
+    std::fs::create_dir_all(s.join("image_2")).unwrap();
+    for f in ["velodyne", "labels", "predictions", "poses.txt", "calib.txt"] {
+        std::os::unix::fs::symlink(seq.join(f), s.join(f)).unwrap();
+    }
+    for i in 0..3 {
+        image::RgbImage::new(1241, 376).save(s.join(format!("image_2/{i:06}.png"))).unwrap();
+    }
+    let yaml = dir.path().join("kitti.yaml");
+    std::fs::write(&yaml, "format: semantickitti\ndir: seq\nscan_num: 3\nnum_class: 20\nlabel_set: semantickitti\n")
+        .unwrap();
+    let out = dir.path().join("out");
+    let v = mlmap::label::run(&yaml, None, &[], &out).unwrap();
+    assert_eq!(v["images"]["frames"], 3, "{}", v["images"]);
+    let img = image::open(out.join("labels/000000.png")).unwrap().to_luma8();
+    let count = |x: u8| img.pixels().filter(|p| p.0[0] == x).count();
+    assert!(count(1) > 1000 && count(0) > 100, "traversable {} untraversable {}", count(1), count(0));
+    // Sparse: most pixels have no LiDAR return.
+    assert!(count(255) > img.pixels().count() / 2);
+}

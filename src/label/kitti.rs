@@ -92,6 +92,7 @@ pub(super) fn run_kitti(cfg: &RawConfig, lc: &LabelingConfig, out: &Path) -> Res
     }
     let mut written = Vec::new();
     write_grids(&trav, out, &mut written)?;
+    let images = project_into_image_2(cfg, &scans, &geometry, &predicted, out, &mut written)?;
     let mut v = json!({
         "dataset": source.describe(),
         "protocol": "bird's-eye grid: geometric traversability vs majority of GT-labelled points per cell; \
@@ -99,7 +100,7 @@ pub(super) fn run_kitti(cfg: &RawConfig, lc: &LabelingConfig, out: &Path) -> Res
         "scans": n,
         "resolution": geometry.resolution(),
         "known_cells": trav.elevation.known_count(),
-        "images": "none (the sequence folder has no image_2): no projection",
+        "images": images,
     });
     if have_gt {
         let gt = majority(&gt_counts);
@@ -119,4 +120,51 @@ pub(super) fn run_kitti(cfg: &RawConfig, lc: &LabelingConfig, out: &Path) -> Res
     }
     v["files"] = json!(written);
     Ok(v)
+}
+
+/// Label PNGs for `image_2/NNNNNN.png` when the sequence has them; returns a description.
+fn project_into_image_2(
+    cfg: &RawConfig,
+    scans: &[mlmap_core::Scan],
+    geometry: &GridGeometry,
+    grid_labels: &[u8],
+    out: &Path,
+    written: &mut Vec<String>,
+) -> Result<Value> {
+    let Some(dir) = cfg.path("dir") else { return Ok(json!("none")) };
+    let image_dir = dir.join("image_2");
+    if !image_dir.is_dir() {
+        return Ok(json!("none (the sequence folder has no image_2): no projection"));
+    }
+    let p2 = super::kitti_images::read_p2(&dir.join("calib.txt"))?;
+    let kitti = mlmap_datasets::SemanticKitti::open(
+        &dir,
+        mlmap_datasets::SemanticKittiOptions {
+            input_labels: None,
+            ground_truth_labels: None,
+            scan_num: Some(scans.len()),
+            ..Default::default()
+        },
+    )?;
+    let velodyne_to_camera = kitti.velodyne_to_camera();
+    std::fs::create_dir_all(out.join("labels"))
+        .with_context(|| format!("cannot create {}", out.join("labels").display()))?;
+    let mut labelled = 0u64;
+    let mut frames = 0usize;
+    for (i, scan) in scans.iter().enumerate() {
+        let path = image_dir.join(format!("{i:06}.png"));
+        if !path.is_file() {
+            continue;
+        }
+        let (w, h) = image::image_dimensions(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        let img =
+            super::kitti_images::project_scan(scan, &velodyne_to_camera, &p2, &KITTI_Z_UP, geometry, grid_labels, w, h);
+        labelled += img.pixels().filter(|p| p.0[0] != UNKNOWN).count() as u64;
+        let name = format!("labels/{i:06}.png");
+        img.save(out.join(&name)).with_context(|| format!("cannot write {}", out.join(&name).display()))?;
+        written.push(name);
+        frames += 1;
+    }
+    Ok(json!({ "folder": "image_2", "frames": frames, "labelled_pixels": labelled,
+               "rule": "LiDAR returns projected with Tr and P2; each pixel takes the grid call under its nearest return" }))
 }

@@ -36,7 +36,8 @@
 //! belong to the label set's traversable classes; cells without labelled
 //! points, and cells the elevation map does not know, are ignored. The
 //! network's predictions in the same bird's-eye rule are scored as a
-//! reference. The shared data has no `image_2` folder, so nothing is projected.
+//! reference. Where the sequence has `image_2/`, the grid is also projected into
+//! those images through the LiDAR returns (`kitti_images`).
 //!
 //! Label images are written with the values 0 / 1 / 255 as grey levels.
 
@@ -61,6 +62,7 @@ use crate::dataset;
 mod drift;
 mod images;
 mod kitti;
+mod kitti_images;
 mod synthetic;
 mod tartanair;
 
