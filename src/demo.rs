@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use mlmap_core::{CellIndex, CellState, Map};
-use mlmap_datasets::synthetic::{CameraFrame, LidarFrame, SurfaceTruth};
+use mlmap_datasets::synthetic::{CameraFrame, SurfaceTruth};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
@@ -43,41 +43,6 @@ pub struct DemoOutcome {
 
 fn row_json(r: &eval::IouRow) -> Value {
     json!({ "untraversable_iou": r.untraversable_iou, "traversable_iou": r.traversable_iou, "mean_iou": r.mean_iou })
-}
-
-/// Exact traversability and friction per map cell, from dense surface samples.
-fn cell_truth(samples: &[([f32; 3], SurfaceTruth)], map: &Map) -> HashMap<CellIndex, CellTruth> {
-    let geo = map.geometry();
-    let mut truth: HashMap<CellIndex, CellTruth> = HashMap::new();
-    for &(p, t) in samples {
-        let Ok(c) = geo.cell_of_f32(p) else { continue };
-        let e = truth.entry(c).or_default();
-        if t.traversable {
-            e.traversable += 1;
-        } else {
-            e.untraversable += 1;
-        }
-        if t.friction.is_finite() {
-            e.field_sum += t.friction as f64;
-            e.field_n += 1;
-        }
-    }
-    truth
-}
-
-/// The memoryless baseline of the voxel table: each cell keeps the network's last call.
-fn last_network_call(frames: &[LidarFrame], map: &Map) -> HashMap<CellIndex, bool> {
-    let geo = map.geometry();
-    let mut calls = HashMap::new();
-    for f in frames {
-        let Some(t) = &f.scan.traversability else { continue };
-        for (p, &v) in f.scan.map_points().iter().zip(t) {
-            if let (Ok(c), true) = (geo.cell_of_f32(*p), v.is_finite()) {
-                calls.insert(c, v > 0.5);
-            }
-        }
-    }
-    calls
 }
 
 /// Mean absolute error of the friction layer against the true friction, and of the prior.
@@ -176,8 +141,8 @@ pub fn run(out: &Path, sets: &[String]) -> Result<DemoOutcome> {
     let reprojection = eval::eval_reprojection(&map, &TRAVERSABILITY_LAYERS, &cameras)?;
     // Dense enough that every cell and every pixel gets samples.
     let samples = world.surface_samples(map.geometry().resolution() / 2.0);
-    let truth = cell_truth(&samples, &map);
-    let voxel = eval::eval_voxels(&map, &TRAVERSABILITY_LAYERS, &truth, &last_network_call(&frames, &map))?;
+    let truth = eval::cell_truth(&samples, &map);
+    let voxel = eval::eval_voxels(&map, &TRAVERSABILITY_LAYERS, &truth, &eval::last_network_call(&frames, &map))?;
     let semantic = eval::eval_points_with(&map, "semantic", frames.len(), &[], |i| {
         Ok((frames[i].scan.clone(), frames[i].truth.iter().map(|t| t.class).collect()))
     })?;

@@ -266,6 +266,14 @@ fn run(cli: &Cli) -> Result<()> {
             for (n, r) in &t.layers {
                 v[n.as_str()] = row(r);
             }
+            let voxel = eval::synthetic_voxel_table(&m, &c, &names)?;
+            if let Some(vx) = &voxel {
+                let mut vj = json!({ "cells": vx.cells, "segmentation": row(&vx.segmentation) });
+                for (n, r) in &vx.layers {
+                    vj[n.as_str()] = row(r);
+                }
+                v["voxel"] = vj;
+            }
             print(cli.json, &v, || {
                 let mut s = format!("{protocol}, {} samples          untrav.   trav.    mean\n", t.samples);
                 let line = |n: &str, r: &eval::IouRow| {
@@ -274,6 +282,13 @@ fn run(cli: &Cli) -> Result<()> {
                 s.push_str(&line("segmentation", &t.segmentation));
                 for (n, r) in &t.layers {
                     s.push_str(&line(n, r));
+                }
+                if let Some(vx) = &voxel {
+                    s.push_str(&format!("voxels, {} cells\n", vx.cells));
+                    s.push_str(&line("last network call per cell", &vx.segmentation));
+                    for (n, r) in &vx.layers {
+                        s.push_str(&line(n, r));
+                    }
                 }
                 s
             });

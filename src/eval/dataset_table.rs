@@ -9,8 +9,21 @@ use mlmap_datasets::synthetic::CameraFrame;
 use rayon::prelude::*;
 
 use super::reprojection::{eval_reprojection, eval_traversability_points, TraversabilityTable};
+use super::voxel::{cell_truth, eval_voxels, last_network_call, VoxelEvaluation};
 use crate::config::RawConfig;
 use crate::dataset;
+
+/// Voxel IoU on the synthetic world against its exact traversability (and the
+/// last network call per cell as the single-frame row).
+pub fn synthetic_voxel_table(map: &Map, cfg: &RawConfig, layers: &[&str]) -> Result<Option<VoxelEvaluation>> {
+    if dataset::format(cfg)? != "synthetic" {
+        return Ok(None);
+    }
+    let world = dataset::synthetic_world(cfg)?;
+    let frames: Vec<_> = (0..world.len()).into_par_iter().map(|i| world.lidar(i)).collect();
+    let truth = cell_truth(&world.surface_samples(map.geometry().resolution() / 2.0), map);
+    Ok(Some(eval_voxels(map, layers, &truth, &last_network_call(&frames, map))?))
+}
 
 /// Which protocol was used, and the table.
 pub fn traversability_table(

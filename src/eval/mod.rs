@@ -9,10 +9,10 @@ mod reprojection;
 mod voxel;
 
 pub use binary::{BinaryIou, IouRow};
-pub use dataset_table::traversability_table;
+pub use dataset_table::{synthetic_voxel_table, traversability_table};
 pub use occupancy::{
     eval_occupancy, eval_occupancy_map, eval_occupancy_octree, run_occupancy_cli, ClassMetrics, OccupancyEvaluation,
 };
 pub use points::{eval_points, eval_points_with, ClassScore, Confusion, PointEvaluation};
 pub use reprojection::{eval_reprojection, eval_traversability_points, TraversabilityTable};
-pub use voxel::{eval_voxels, mean_variance, CellTruth, VoxelEvaluation};
+pub use voxel::{cell_truth, eval_voxels, last_network_call, mean_variance, CellTruth, VoxelEvaluation};

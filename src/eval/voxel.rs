@@ -8,6 +8,8 @@ use anyhow::{anyhow, Result};
 use mlmap_core::{CellIndex, Map};
 use serde::Serialize;
 
+use mlmap_datasets::synthetic::{LidarFrame, SurfaceTruth};
+
 use super::binary::{BinaryIou, IouRow};
 
 /// Ground truth per cell: counts of traversable / untraversable samples and the field.
@@ -17,6 +19,41 @@ pub struct CellTruth {
     pub untraversable: u32,
     pub field_sum: f64,
     pub field_n: u32,
+}
+
+/// Exact traversability and friction per map cell, from dense surface samples.
+pub fn cell_truth(samples: &[([f32; 3], SurfaceTruth)], map: &Map) -> HashMap<CellIndex, CellTruth> {
+    let geo = map.geometry();
+    let mut truth: HashMap<CellIndex, CellTruth> = HashMap::new();
+    for &(p, t) in samples {
+        let Ok(c) = geo.cell_of_f32(p) else { continue };
+        let e = truth.entry(c).or_default();
+        if t.traversable {
+            e.traversable += 1;
+        } else {
+            e.untraversable += 1;
+        }
+        if t.friction.is_finite() {
+            e.field_sum += t.friction as f64;
+            e.field_n += 1;
+        }
+    }
+    truth
+}
+
+/// The memoryless baseline of the voxel table: each cell keeps the network's last call.
+pub fn last_network_call(frames: &[LidarFrame], map: &Map) -> HashMap<CellIndex, bool> {
+    let geo = map.geometry();
+    let mut calls = HashMap::new();
+    for f in frames {
+        let Some(t) = &f.scan.traversability else { continue };
+        for (p, &v) in f.scan.map_points().iter().zip(t) {
+            if let (Ok(c), true) = (geo.cell_of_f32(*p), v.is_finite()) {
+                calls.insert(c, v > 0.5);
+            }
+        }
+    }
+    calls
 }
 
 #[derive(Clone, Debug, Serialize)]
