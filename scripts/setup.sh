@@ -1,10 +1,15 @@
 #!/usr/bin/env bash
 # Installs what mlmap needs to build and test on Debian 12 (bookworm):
-# liboctomap (the OctoMap bridge) and octomap-tools (its interop tests).
-# Safe to run again: packages already present are skipped.
+# liboctomap (the OctoMap bridge) and octomap-tools (its interop tests);
+# Debian's PyTorch and ONNX for the training package, and onnxruntime from
+# PyPI in a project venv (.venv, which also sees Debian's torch).
+# Safe to run again: what is already present is skipped.
 set -euo pipefail
+cd "$(dirname "$0")/.."
 
-APT_PACKAGES=(pkg-config liboctomap-dev octomap-tools)
+APT_PACKAGES=(pkg-config liboctomap-dev octomap-tools
+  python3-torch python3-onnx python3-pytest python3-numpy python3-venv python3-pil)
+ONNXRUNTIME=onnxruntime==1.32.0
 
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
@@ -16,4 +21,10 @@ if [ ${#missing[@]} -gt 0 ]; then
   echo "setup: installing ${missing[*]}"
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+if ! .venv/bin/python -c "import onnxruntime, torch" >/dev/null 2>&1; then
+  echo "setup: creating .venv with $ONNXRUNTIME"
+  /usr/bin/python3 -m venv --system-site-packages .venv
+  .venv/bin/pip install -q "$ONNXRUNTIME"
 fi
