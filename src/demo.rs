@@ -117,6 +117,27 @@ fn write_images(out: &Path, map: &Map, samples: &[([f32; 3], SurfaceTruth)], vie
     Ok(written)
 }
 
+/// The camera frames as a segmentation training set, in the layout of
+/// `training/`'s `FolderDataset`: `rgb/`, `semantic/` (class ids, 255 where no
+/// surface) and `traversability/` (1 / 0, 255 where no surface) PNGs.
+fn write_training_frames(dir: &Path, cameras: &[CameraFrame]) -> Result<usize> {
+    for sub in ["rgb", "semantic", "traversability"] {
+        std::fs::create_dir_all(dir.join(sub)).with_context(|| format!("cannot create {}", dir.join(sub).display()))?;
+    }
+    cameras.par_iter().enumerate().try_for_each(|(i, c)| -> Result<()> {
+        let (w, h) = (c.width as u32, c.height as u32);
+        let name = format!("{i:06}.png");
+        let rgb = image::RgbImage::from_raw(w, h, c.rgb.clone()).context("camera frame size")?;
+        let semantic: Vec<u8> = c.truth_class.iter().map(|&k| if k == 0 { 255 } else { k }).collect();
+        let gray = |v: Vec<u8>| image::GrayImage::from_raw(w, h, v).context("camera frame size");
+        render::save_any(&rgb, &dir.join("rgb").join(&name))?;
+        render::save_any(&gray(semantic)?, &dir.join("semantic").join(&name))?;
+        render::save_any(&gray(c.truth_traversable.clone())?, &dir.join("traversability").join(&name))?;
+        Ok(())
+    })?;
+    Ok(cameras.len())
+}
+
 /// Runs the demo with the built-in configuration (plus `sets`), writing into `out`.
 pub fn run(out: &Path, sets: &[String]) -> Result<DemoOutcome> {
     let started = Instant::now();
@@ -153,6 +174,7 @@ pub fn run(out: &Path, sets: &[String]) -> Result<DemoOutcome> {
     let (min, max) = world.extent();
     let view = TopDown::new(min, max, map.geometry().resolution());
     let images = write_images(out, &map, &samples, &view)?;
+    let training_frames = write_training_frames(&out.join("frames"), &cameras)?;
 
     let mut metrics = json!({
         "segmentation": row_json(&reprojection.segmentation),
@@ -173,6 +195,7 @@ pub fn run(out: &Path, sets: &[String]) -> Result<DemoOutcome> {
         "friction": friction_error(&map, &truth),
         "map": crate::summary::summarize(&map, Some(&map_path)),
         "images": images,
+        "training_frames": training_frames,
         "scans": world.len(),
         "mapping_seconds": mapping_seconds,
         "config": cfg.to_json(),

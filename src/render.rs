@@ -82,6 +82,16 @@ pub fn red_green(p: f64) -> [u8; 3] {
 }
 
 pub fn save(img: &RgbImage, path: &Path) -> Result<()> {
+    save_any(img, path)
+}
+
+/// Writes any image buffer the `image` crate can encode as PNG.
+pub fn save_any<P, C>(img: &image::ImageBuffer<P, C>, path: &Path) -> Result<()>
+where
+    P: image::PixelWithColorType,
+    [P::Subpixel]: image::EncodableLayout,
+    C: std::ops::Deref<Target = [P::Subpixel]>,
+{
     img.save(path).with_context(|| format!("cannot write {}", path.display()))
 }
 
