@@ -1,7 +1,7 @@
 //! Shared helpers of the end-to-end tests: locating the shared data, loading configs.
 #![allow(dead_code)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use mlmap::config::RawConfig;
 
@@ -42,8 +42,4 @@ pub fn map_dataset(cfg: &RawConfig) -> mlmap::core::Map {
 
 pub fn within(actual: f64, expected: f64, rel: f64) -> bool {
     (actual - expected).abs() <= rel * expected.abs()
-}
-
-pub fn path_str(p: &Path) -> String {
-    p.display().to_string()
 }
