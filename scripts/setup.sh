@@ -8,7 +8,15 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 APT_PACKAGES=(pkg-config liboctomap-dev octomap-tools
-  python3-torch python3-onnx python3-pytest python3-numpy python3-venv python3-pil)
+  python3-torch python3-onnx python3-pytest python3-numpy python3-venv python3-pil
+  ros-core rosbash ros-std-msgs ros-sensor-msgs ros-geometry-msgs ros-visualization-msgs
+  ros-tf2-msgs ros-std-srvs python3-std-msgs python3-sensor-msgs python3-geometry-msgs
+  python3-visualization-msgs python3-tf2-msgs python3-std-srvs
+  libsensor-msgs-dev libvisualization-msgs-dev libtf2-msgs-dev libstd-srvs-dev
+  rviz xvfb xauth imagemagick libgl1-mesa-dri)
+# Message packages the nodes are generated from (rosrust reads ROSRUST_MSG_PATH,
+# which .cargo/config.toml points at .build/rosmsg: symlinks, never copies).
+ROS_MSG_PACKAGES=(std_msgs sensor_msgs geometry_msgs visualization_msgs tf2_msgs actionlib_msgs std_srvs)
 ONNXRUNTIME=onnxruntime==1.32.0
 
 missing=()
@@ -28,3 +36,9 @@ if ! .venv/bin/python -c "import onnxruntime, torch" >/dev/null 2>&1; then
   /usr/bin/python3 -m venv --system-site-packages .venv
   .venv/bin/pip install -q "$ONNXRUNTIME"
 fi
+
+mkdir -p .build/rosmsg
+for p in "${ROS_MSG_PACKAGES[@]}"; do
+  [ -d "/usr/share/$p/msg" ] || [ -d "/usr/share/$p/srv" ] || { echo "setup: /usr/share/$p is missing" >&2; exit 1; }
+  ln -sfn "/usr/share/$p" ".build/rosmsg/$p"
+done

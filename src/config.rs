@@ -76,7 +76,23 @@ const KEYS: &[(&str, Ty, &str)] = &[
     ("depth_scaling", Ty::Float, "depth image units per metre"),
     ("traversability_img_folder", Ty::Str, "traversability label folder"),
     ("semantic_img_folder", Ty::Str, "semantic label folder"),
+    // ROS nodes (mlmap extensions; see nodes/).
+    ("frame_id", Ty::Str, "map frame: markers are drawn in it and clouds are transformed into it (ROS)"),
+    ("sensor_frame", Ty::Str, "frame whose origin is the sensor position (ROS; default: the cloud's frame)"),
+    ("tf_timeout", Ty::Float, "seconds to wait for a transform (ROS)"),
+    ("tf_tolerance", Ty::Float, "seconds a stamp may lie outside TF's samples and take the nearest (ROS; 0 = strict)"),
+    ("publish_period", Ty::Float, "least seconds between marker updates; 0 = after every cloud (ROS)"),
+    ("map_file", Ty::Str, "where ~save_map writes the native map (ROS)"),
+    ("octomap_file", Ty::Str, "where ~save_map writes an OctoMap .bt/.ot as well; empty = none (ROS)"),
+    ("min_translation", Ty::Float, "server: skip clouds taken less than this far from the last one (m, ROS)"),
+    ("min_rotation", Ty::Float, "server: ... and turned less than this (rad, ROS)"),
+    ("scalar_fields", Ty::Any, "PointCloud2 fields read as named scalar channels (ROS; default: Gaussian layer names)"),
 ];
+
+/// Whether `key` is a parameter mlmap knows.
+pub fn is_known(key: &str) -> bool {
+    key_type(key).is_some()
+}
 
 fn key_type(key: &str) -> Option<Ty> {
     KEYS.iter().find(|(k, _, _)| *k == key).map(|(_, t, _)| *t)

@@ -1,0 +1,22 @@
+//! ROS 1 nodes of mlmap, built on rosrust: the original executables
+//! (`la3dm_server`, `cassie_node`, `kitti_node`, `tartanair_node`,
+//! `bgkoctomap_semantics_node`), the general `mlmap_node`, and `mlmap-play`.
+//! See `docs/ros.md` for topics, parameters and launch files.
+
+pub mod cloud;
+pub mod ingest;
+pub mod markers;
+pub mod msg;
+pub mod params;
+pub mod server;
+pub mod tf;
+
+/// Initialises ROS as `name` and runs `body`; a startup error is logged and exits with status 1.
+pub fn run_node(name: &str, body: impl FnOnce() -> anyhow::Result<()>) {
+    rosrust::init(name);
+    if let Err(e) = body() {
+        rosrust::ros_err!("{name}: {e:#}");
+        eprintln!("{name}: {e:#}");
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,246 @@
+//! The mapping state every live node shares: the map, its marker publishers
+//! (rate-limited, latched), and the `~save_map` and `~reset` services.
+//!
+//! Markers are rebuilt from the map at most every `publish_period` seconds;
+//! the last change is always published (a background thread flushes it), so
+//! RViz ends up showing the final map even when updates come faster.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, Result};
+use mlmap::config::RawConfig;
+use mlmap::export::{export, resolve_palette, ExportOptions, Format, Palette};
+use mlmap::render::jet;
+use mlmap_core::{Map, Scan};
+
+use crate::markers::{binary_cubes, field_cubes, marker_array, occupancy_cubes, semantic_cubes, variance_cubes, Cubes};
+use crate::msg::std_srvs::{Trigger, TriggerRes};
+use crate::msg::visualization_msgs::MarkerArray;
+
+/// What one marker topic shows.
+enum Drawing {
+    Semantic(Palette),
+    Binary,
+    Field,
+    Variance,
+    Occupied,
+    Free,
+}
+
+struct Topic {
+    layer: String,
+    drawing: Drawing,
+    publisher: rosrust::Publisher<MarkerArray>,
+}
+
+struct State {
+    map: Map,
+    dirty: bool,
+    last_publish: Option<Instant>,
+    variance_max: BTreeMap<String, f32>,
+}
+
+/// A live map with its publishers; clone it into callbacks.
+#[derive(Clone)]
+pub struct MapServer {
+    state: Arc<Mutex<State>>,
+    topics: Arc<Vec<Topic>>,
+    frame: String,
+    period: Duration,
+    min_z: f64,
+    max_z: f64,
+    files: Arc<(PathBuf, Option<PathBuf>)>,
+}
+
+/// A class palette for a semantic layer no label set describes: jet over the classes.
+fn fallback_palette(classes: usize) -> Palette {
+    let colors = (0..classes).map(|k| jet(k as f64 / (classes.max(2) - 1) as f64)).collect();
+    Palette { name: "jet".into(), colors }
+}
+
+fn advertise(topic: &str) -> Result<rosrust::Publisher<MarkerArray>> {
+    let mut p = rosrust::publish(topic, 2).map_err(|e| anyhow!("cannot advertise {topic}: {e}"))?;
+    p.set_latching(true);
+    Ok(p)
+}
+
+/// Marker topics of a map's layers, with the original names for the first layer.
+fn topics(map: &Map, cfg: &RawConfig) -> Result<Vec<Topic>> {
+    let mut out = Vec::new();
+    let label_set = cfg.get("label_set").and_then(|v| v.as_str());
+    for (i, (layer, _)) in map.layers().enumerate() {
+        let name = layer.name().to_string();
+        let own = format!("/{name}_map");
+        let main = |default: &str| if i == 0 { cfg.str_or("topic", default).to_string() } else { own.clone() };
+        let variance = format!("~{name}_variance_map");
+        let mut add = |topic: String, drawing: Drawing| -> Result<()> {
+            out.push(Topic { layer: name.clone(), drawing, publisher: advertise(&topic)? });
+            Ok(())
+        };
+        match layer.kind() {
+            "semantic" => {
+                let palette = resolve_palette(layer, label_set).unwrap_or_else(|e| {
+                    rosrust::ros_warn!("layer `{name}`: {e}; colouring classes with jet");
+                    fallback_palette(layer.class_names().len())
+                });
+                add(main("/semantic_map"), Drawing::Semantic(palette))?;
+                add(variance, Drawing::Variance)?;
+            }
+            "occupancy" => {
+                add(main("/occupied_cells_vis_array"), Drawing::Occupied)?;
+                let free = cfg.get("topic_free").or(cfg.get("topic2")).and_then(|v| v.as_str());
+                add(free.unwrap_or("/free_cells_vis_array").to_string(), Drawing::Free)?;
+            }
+            "gaussian" => {
+                add(own.clone(), Drawing::Field)?;
+                add(variance, Drawing::Variance)?;
+            }
+            _ => {
+                add(own.clone(), Drawing::Binary)?;
+                add(variance, Drawing::Variance)?;
+            }
+        }
+    }
+    Ok(out)
+}
+
+impl MapServer {
+    /// Starts serving `map`: advertises the marker topics and the services under `~`.
+    pub fn start(map: Map, cfg: &RawConfig, default_frame: &str) -> Result<(MapServer, Vec<rosrust::Service>)> {
+        let topics = topics(&map, cfg)?;
+        let map_file = cfg.path("map_file").unwrap_or_else(|| PathBuf::from("mlmap_map.mlmap"));
+        let octomap_file = cfg.path("octomap_file").filter(|p| !p.as_os_str().is_empty());
+        let server = MapServer {
+            state: Arc::new(Mutex::new(State { map, dirty: true, last_publish: None, variance_max: BTreeMap::new() })),
+            topics: Arc::new(topics),
+            frame: cfg.str_or("frame_id", default_frame).trim_start_matches('/').to_string(),
+            period: Duration::from_secs_f64(cfg.f64_or("publish_period", 1.0).max(0.0)),
+            min_z: cfg.f64_or("min_z", 0.0),
+            max_z: cfg.f64_or("max_z", 0.0),
+            files: Arc::new((map_file, octomap_file)),
+        };
+        let services = server.services()?;
+        let flusher = server.clone();
+        std::thread::spawn(move || {
+            while rosrust::is_ok() {
+                flusher.publish_if_due();
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        });
+        Ok((server, services))
+    }
+
+    /// The map frame (markers are drawn in it).
+    pub fn frame(&self) -> &str {
+        &self.frame
+    }
+
+    /// Runs `f` on the map; marks it changed when `f` returns true.
+    pub fn update<R>(&self, f: impl FnOnce(&mut Map) -> (R, bool)) -> R {
+        let mut s = self.state.lock().expect("map lock");
+        let (r, changed) = f(&mut s.map);
+        s.dirty |= changed;
+        drop(s);
+        if changed {
+            self.publish_if_due();
+        }
+        r
+    }
+
+    /// Inserts a scan; a bad scan is logged with `what` and dropped, the map untouched.
+    pub fn insert(&self, scan: &Scan, what: &str) -> bool {
+        self.update(|map| match map.insert(scan) {
+            Ok(_) => (true, true),
+            Err(e) => {
+                rosrust::ros_err!("{what} dropped: {e}; the map is unchanged");
+                (false, false)
+            }
+        })
+    }
+
+    fn publish_if_due(&self) {
+        let mut s = self.state.lock().expect("map lock");
+        let due = s.last_publish.is_none_or(|t| t.elapsed() >= self.period);
+        if !s.dirty || !due {
+            return;
+        }
+        let stamp = rosrust::now();
+        let res = s.map.geometry().resolution();
+        let mut arrays = Vec::with_capacity(self.topics.len());
+        let state = &mut *s;
+        for t in self.topics.iter() {
+            let (layer, _) = state.map.layer(&t.layer).expect("topic of a map layer");
+            let cubes: Cubes = match &t.drawing {
+                Drawing::Semantic(palette) => semantic_cubes(&state.map, layer, palette),
+                Drawing::Binary => binary_cubes(&state.map, layer),
+                Drawing::Field => field_cubes(&state.map, layer),
+                Drawing::Variance => {
+                    let max = state.variance_max.entry(t.layer.clone()).or_insert(0.0);
+                    variance_cubes(&state.map, layer, max)
+                }
+                Drawing::Occupied => occupancy_cubes(&state.map, layer, self.min_z, self.max_z).0,
+                Drawing::Free => occupancy_cubes(&state.map, layer, self.min_z, self.max_z).1,
+            };
+            arrays.push(marker_array(&cubes, res, &self.frame, stamp));
+        }
+        s.dirty = false;
+        s.last_publish = Some(Instant::now());
+        drop(s);
+        for (t, a) in self.topics.iter().zip(arrays) {
+            if let Err(e) = t.publisher.send(a) {
+                rosrust::ros_err!("cannot publish markers of layer `{}`: {e}", t.layer);
+            }
+        }
+    }
+
+    /// Writes the native map and, if configured, an OctoMap file; returns what was written.
+    pub fn save(&self, map_file: &Path, octomap_file: Option<&Path>) -> Result<String> {
+        let s = self.state.lock().expect("map lock");
+        mlmap::setup::save_map(&s.map, map_file)?;
+        let mut said = format!("wrote {} ({} scans)", map_file.display(), s.map.scans());
+        if let Some(ot) = octomap_file {
+            let format = match ot.extension().and_then(|e| e.to_str()) {
+                Some("ot") => Format::Ot,
+                _ => Format::Bt,
+            };
+            let report = export(&s.map, format, &ExportOptions::default(), ot)?;
+            said += &format!(" and {} ({} leaves)", ot.display(), report.items);
+        }
+        Ok(said)
+    }
+
+    fn services(&self) -> Result<Vec<rosrust::Service>> {
+        let saver = self.clone();
+        let save = rosrust::service::<Trigger, _>("~save_map", move |_| {
+            // Paths are read at call time, so `rosparam set ~map_file ...` before a call works.
+            let param = |key: &str| rosrust::param(&format!("~{key}")).and_then(|p| p.get::<String>().ok());
+            let map_file = param("map_file").map(PathBuf::from).unwrap_or_else(|| saver.files.0.clone());
+            let octomap = match param("octomap_file") {
+                Some(p) if p.is_empty() => None,
+                Some(p) => Some(PathBuf::from(p)),
+                None => saver.files.1.clone(),
+            };
+            Ok(match saver.save(&map_file, octomap.as_deref()) {
+                Ok(message) => TriggerRes { success: true, message },
+                Err(e) => {
+                    rosrust::ros_err!("~save_map: {e:#}");
+                    TriggerRes { success: false, message: format!("{e:#}") }
+                }
+            })
+        })
+        .map_err(|e| anyhow!("cannot offer ~save_map: {e}"))?;
+        let resetter = self.clone();
+        let reset = rosrust::service::<Trigger, _>("~reset", move |_| {
+            resetter.update(|map| {
+                map.reset();
+                ((), true)
+            });
+            Ok(TriggerRes { success: true, message: "map cleared".into() })
+        })
+        .map_err(|e| anyhow!("cannot offer ~reset: {e}"))?;
+        Ok(vec![save, reset])
+    }
+}
