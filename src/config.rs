@@ -47,7 +47,7 @@ const KEYS: &[(&str, Ty, &str)] = &[
     ("occupied_thresh", Ty::Float, "occupancy above this is OCCUPIED"),
     ("var_thresh", Ty::Float, "occupancy variance above this is UNKNOWN"),
     // Dataset.
-    ("format", Ty::Str, "pcd | semantickitti | synthetic"),
+    ("format", Ty::Str, "pcd | semantickitti | synthetic | tartanair | rgbd"),
     ("dir", Ty::Str, "data folder (relative paths: from the YAML file's folder)"),
     ("prefix", Ty::Str, "PCD file prefix: <dir>/<prefix>_<i>.pcd"),
     ("scan_num", Ty::Int, "number of scans"),
@@ -76,6 +76,10 @@ const KEYS: &[(&str, Ty, &str)] = &[
     ("depth_scaling", Ty::Float, "depth image units per metre"),
     ("traversability_img_folder", Ty::Str, "traversability label folder"),
     ("semantic_img_folder", Ty::Str, "semantic label folder"),
+    ("stride", Ty::Int, "camera datasets: back-project every stride-th row and column"),
+    // Camera front end (src/segmented.rs).
+    ("model", Ty::Str, "camera datasets: ONNX segmentation network that labels every RGB frame"),
+    ("model_threads", Ty::Int, "onnxruntime intra-op threads for `model` (0 = its default)"),
 ];
 
 fn key_type(key: &str) -> Option<Ty> {
@@ -142,12 +146,35 @@ impl RawConfig {
     }
 
     /// Applies a `key=value` override; the value is parsed as a YAML scalar.
+    /// A dotted key (`synthetic.seed=11`, `synthetic.camera.width=128`) sets a
+    /// field inside a structured parameter; the structure's own parser checks it.
     pub fn set(&mut self, assignment: &str) -> Result<()> {
         let (key, text) =
             assignment.split_once('=').ok_or_else(|| anyhow!("--set {assignment}: expected KEY=VALUE"))?;
         let key = key.trim();
-        let ty = key_type(key).ok_or_else(|| anyhow!("--set {assignment}: unknown parameter `{key}`"))?;
         let v: Value = serde_yaml_ng::from_str(text).map_err(|e| anyhow!("--set {assignment}: {e}"))?;
+        if let Some((top, path)) = key.split_once('.') {
+            if key_type(top) != Some(Ty::Any) {
+                bail!("--set {assignment}: `{top}` is not a structured parameter, so `{key}` is unknown");
+            }
+            let (mut root, origin) =
+                self.values.remove(top).unwrap_or((Value::Mapping(Mapping::new()), Origin::CommandLine));
+            let mut node = &mut root;
+            for part in path.split('.') {
+                if part.is_empty() {
+                    bail!("--set {assignment}: empty field name in `{key}`");
+                }
+                if !node.is_mapping() {
+                    *node = Value::Mapping(Mapping::new());
+                }
+                let m = node.as_mapping_mut().expect("a mapping");
+                node = m.entry(Value::String(part.to_string())).or_insert(Value::Null);
+            }
+            *node = v;
+            self.values.insert(top.to_string(), (root, origin));
+            return Ok(());
+        }
+        let ty = key_type(key).ok_or_else(|| anyhow!("--set {assignment}: unknown parameter `{key}`"))?;
         if !type_ok(ty, &v) {
             bail!("--set {assignment}: `{key}` expects a {ty:?} value");
         }
@@ -259,6 +286,20 @@ mod tests {
         assert!(c.warnings[0].contains("free_thresh"));
         assert!(load(None, None, &["resolution=abc".into()]).is_err());
         assert!(load(None, None, &["resolution".into()]).is_err());
+    }
+
+    #[test]
+    fn dotted_sets_reach_into_structured_parameters() {
+        let mut c = RawConfig::default();
+        c.load_str("synthetic:\n  seed: 7\n  scans: 20\n", "built in").unwrap();
+        c.set("synthetic.seed=11").unwrap();
+        c.set("synthetic.camera.width=64").unwrap();
+        let s = c.get("synthetic").unwrap();
+        assert_eq!(s["seed"].as_i64(), Some(11));
+        assert_eq!(s["scans"].as_i64(), Some(20));
+        assert_eq!(s["camera"]["width"].as_i64(), Some(64));
+        assert!(c.set("resolution.x=1").unwrap_err().to_string().contains("not a structured"));
+        assert!(c.set("nope.x=1").is_err());
     }
 
     #[test]

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use anyhow::{anyhow, bail, Context, Result};
 use mlmap_datasets::synthetic::{SyntheticConfig, SyntheticWorld};
 use mlmap_datasets::{
-    LabelSet, PcdSequence, ScanSource, SemanticKitti, SemanticKittiOptions, TartanAir, TartanAirOptions,
+    CameraSource, LabelSet, PcdSequence, Rgbd, RgbdOptions, ScanSource, SemanticKitti, SemanticKittiOptions, TartanAir,
+    TartanAirOptions,
 };
 
 use crate::config::RawConfig;
@@ -139,9 +140,74 @@ pub fn synthetic_world(cfg: &RawConfig) -> Result<SyntheticWorld> {
     Ok(SyntheticWorld::generate(&c)?)
 }
 
-/// Opens the configured scans.
+fn stride(cfg: &RawConfig) -> Result<usize> {
+    let n = cfg.i64_or("stride", 1);
+    if n < 1 {
+        bail!("parameter `stride` must be at least 1, got {n}");
+    }
+    Ok(n as usize)
+}
+
+/// The label-folder keys of camera datasets (`None`: not configured).
+fn label_folder(cfg: &RawConfig, key: &str) -> Option<String> {
+    cfg.get(key).and_then(|v| v.as_str()).map(|s| s.trim_end_matches('/').to_string())
+}
+
+/// Opens a camera dataset (`tartanair`, `rgbd`); `None` for other formats.
+pub fn open_camera(cfg: &RawConfig) -> Result<Option<Box<dyn CameraSource>>> {
+    let fmt = format(cfg)?;
+    Ok(match fmt.as_str() {
+        "tartanair" => {
+            let d = TartanAirOptions::default();
+            let options = TartanAirOptions {
+                fx: cfg.f64_or("fx", d.fx),
+                fy: cfg.f64_or("fy", d.fy),
+                cx: cfg.f64_or("cx", d.cx),
+                cy: cfg.f64_or("cy", d.cy),
+                max_depth: cfg.f64_or("max_range", d.max_depth as f64).max(0.0) as f32,
+                stride: stride(cfg)?,
+                semantic_folder: label_folder(cfg, "semantic_img_folder"),
+                traversability_folder: label_folder(cfg, "traversability_img_folder"),
+            };
+            Some(Box::new(TartanAir::open(dir(cfg)?, options)?))
+        }
+        "rgbd" => {
+            let intrinsic = |k: &str| {
+                cfg.get(k).and_then(|v| v.as_f64()).ok_or_else(|| anyhow!("`format: rgbd` needs the intrinsics `{k}`"))
+            };
+            let max_range = cfg.f64_or("max_range", -1.0);
+            let options = RgbdOptions {
+                fx: intrinsic("fx")?,
+                fy: intrinsic("fy")?,
+                cx: intrinsic("cx")?,
+                cy: intrinsic("cy")?,
+                max_depth: if max_range > 0.0 { max_range as f32 } else { f32::INFINITY },
+                stride: stride(cfg)?,
+                semantic_folder: label_folder(cfg, "semantic_img_folder"),
+                traversability_folder: label_folder(cfg, "traversability_img_folder"),
+            };
+            Some(Box::new(Rgbd::open(dir(cfg)?, options)?))
+        }
+        _ => None,
+    })
+}
+
+/// Opens the configured scans. With `model`, a camera dataset's frames are
+/// labelled by the network ([`crate::segmented`]).
 pub fn open(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
-    let source = open_plain(cfg)?;
+    let source = match cfg.path("model") {
+        Some(model) => {
+            let camera = open_camera(cfg)?.ok_or_else(|| {
+                anyhow!(
+                    "`model` labels camera frames, but format `{}` has none (use tartanair or rgbd)",
+                    format(cfg).unwrap_or_default()
+                )
+            })?;
+            let threads = cfg.i64_or("model_threads", 0).max(0) as usize;
+            Box::new(crate::segmented::SegmentedSource::new(camera, &model, threads)?)
+        }
+        None => open_plain(cfg)?,
+    };
     if cfg.get("traversability_from_labels").and_then(|v| v.as_bool()) == Some(true) {
         let set = label_set(cfg)?.ok_or_else(|| anyhow!("`traversability_from_labels` needs a `label_set`"))?;
         return Ok(Box::new(TraversabilityFromLabels { inner: source, set }));
@@ -173,21 +239,31 @@ fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
             Box::new(SemanticKitti::open(dir(cfg)?, options)?)
         }
         "synthetic" => Box::new(synthetic_world(cfg)?),
-        "tartanair" => {
-            let d = TartanAirOptions::default();
-            let folder = |k: &str| cfg.get(k).and_then(|v| v.as_str()).map(|s| s.trim_end_matches('/').to_string());
-            let options = TartanAirOptions {
-                fx: cfg.f64_or("fx", d.fx),
-                fy: cfg.f64_or("fy", d.fy),
-                cx: cfg.f64_or("cx", d.cx),
-                cy: cfg.f64_or("cy", d.cy),
-                max_depth: cfg.f64_or("max_range", d.max_depth as f64).max(0.0) as f32,
-                semantic_folder: folder("semantic_img_folder"),
-                traversability_folder: folder("traversability_img_folder"),
-                ..d
-            };
-            Box::new(TartanAir::open(dir(cfg)?, options)?)
+        "tartanair" | "rgbd" => {
+            let camera = open_camera(cfg)?.expect("a camera format");
+            Box::new(CameraScans(camera))
         }
-        other => bail!("unknown dataset format `{other}` (known: pcd, semantickitti, synthetic, tartanair)"),
+        other => bail!("unknown dataset format `{other}` (known: pcd, semantickitti, synthetic, tartanair, rgbd)"),
     })
+}
+
+/// A camera dataset used as a plain scan source (its own label channels).
+struct CameraScans(Box<dyn CameraSource>);
+
+impl ScanSource for CameraScans {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    fn scan(&self, i: usize) -> Result<mlmap_core::Scan, mlmap_datasets::DatasetError> {
+        self.0.scan(i)
+    }
+
+    fn ground_truth(&self, i: usize) -> Result<Option<Vec<u32>>, mlmap_datasets::DatasetError> {
+        self.0.ground_truth(i)
+    }
+
+    fn describe(&self) -> String {
+        self.0.describe()
+    }
 }

@@ -2,14 +2,30 @@
 //! files and no ROS: generate the world, map semantics + traversability
 //! (network only) + semantic-traversability + friction, evaluate against the
 //! world's exact ground truth, write the map, the metrics and pictures.
+//!
+//! **Input.** By default the map is fed the LiDAR sweeps labelled by the
+//! world's *simulated* network (class confusions, boundary and range errors at
+//! a chosen accuracy). With `model` (`mlmap demo --model net.onnx`, or
+//! `--set model=...`) it is fed the camera frames instead, labelled by the
+//! trained ONNX network: each RGB frame is segmented
+//! ([`mlmap_frontend::Segmenter`]) and back-projected with its depth,
+//! intrinsics and pose ([`mlmap_frontend::backproject`], every `stride`-th
+//! pixel), exactly what `mlmap run` does on the written frames with
+//! `model:`. The evaluation is unchanged: the reprojection table scores the
+//! network's per-pixel calls (the "single-frame segmentation" row) and the map
+//! layers on the same pixels, the voxel table uses the network's last call
+//! per cell, the semantic mIoU compares per-point classes with the exact
+//! truth. The camera carries no friction sensor, so the friction layer stays
+//! at its prior in that mode.
 
 use std::collections::HashMap;
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
-use mlmap_core::{CellIndex, CellState, Map};
-use mlmap_datasets::synthetic::{CameraFrame, SurfaceTruth};
+use anyhow::{bail, Context, Result};
+use mlmap_core::{CellIndex, CellState, Map, Scan};
+use mlmap_datasets::synthetic::{CameraFrame, SurfaceTruth, SyntheticWorld, NUM_CLASSES};
+use mlmap_frontend::{backproject, Intrinsics, Segmenter};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
@@ -119,9 +135,13 @@ fn write_images(out: &Path, map: &Map, samples: &[([f32; 3], SurfaceTruth)], vie
 
 /// The camera frames as a segmentation training set, in the layout of
 /// `training/`'s `FolderDataset`: `rgb/`, `semantic/` (class ids, 255 where no
-/// surface) and `traversability/` (1 / 0, 255 where no surface) PNGs.
+/// surface) and `traversability/` (1 / 0, 255 where no surface) PNGs; and as a
+/// complete RGB-D dataset (`format: rgbd`, `mlmap_datasets::rgbd`): depth
+/// (`depth/NNNNNN.npy`, float32 metres, 0 where no surface), `poses.txt`
+/// (optical frame → world, row-major 3×4) and `dataset.yaml` with the
+/// intrinsics, which `mlmap run --dataset DIR/frames/dataset.yaml` reads.
 fn write_training_frames(dir: &Path, cameras: &[CameraFrame]) -> Result<usize> {
-    for sub in ["rgb", "semantic", "traversability"] {
+    for sub in ["rgb", "semantic", "traversability", "depth"] {
         std::fs::create_dir_all(dir.join(sub)).with_context(|| format!("cannot create {}", dir.join(sub).display()))?;
     }
     cameras.par_iter().enumerate().try_for_each(|(i, c)| -> Result<()> {
@@ -133,9 +153,93 @@ fn write_training_frames(dir: &Path, cameras: &[CameraFrame]) -> Result<usize> {
         render::save_any(&rgb, &dir.join("rgb").join(&name))?;
         render::save_any(&gray(semantic)?, &dir.join("semantic").join(&name))?;
         render::save_any(&gray(c.truth_traversable.clone())?, &dir.join("traversability").join(&name))?;
+        mlmap_datasets::rgbd::write_depth(&dir.join("depth").join(format!("{i:06}.npy")), c.width, c.height, &c.depth)?;
         Ok(())
     })?;
+    let poses: Vec<_> = cameras.iter().map(|c| c.pose).collect();
+    mlmap_datasets::rgbd::write_poses(&dir.join(mlmap_datasets::rgbd::POSES_FILE), &poses)?;
+    if let Some(c) = cameras.first() {
+        let yaml = format!(
+            "# Written by `mlmap demo`: its camera frames as an RGB-D dataset (datasets/src/rgbd.rs).\n\
+             # mlmap run --method config/methods/multilayer.yaml --dataset THIS_FILE [--set model=models/mtl_tiny.onnx]\n\
+             # Without `model` the label folders (the exact truth) are the input labels; with it the\n\
+             # network labels every frame and the folders are the ground truth.\n\
+             format: rgbd\ndir: .\nfx: {:?}\nfy: {:?}\ncx: {:?}\ncy: {:?}\n\
+             label_set: synthetic\nnum_class: {NUM_CLASSES}\n\
+             semantic_img_folder: semantic\ntraversability_img_folder: traversability\n",
+            c.fx, c.fy, c.cx, c.cy
+        );
+        let path = dir.join("dataset.yaml");
+        std::fs::write(&path, yaml).with_context(|| format!("cannot write {}", path.display()))?;
+    }
     Ok(cameras.len())
+}
+
+/// What the map is fed: scans, the exact class of every point, and how they were made.
+struct MappedInput {
+    scans: Vec<Scan>,
+    truth: Vec<Vec<u32>>,
+    describe: String,
+    network_seconds: f64,
+}
+
+/// The LiDAR sweeps with the simulated network's labels.
+fn lidar_input(world: &SyntheticWorld) -> MappedInput {
+    let frames: Vec<_> = (0..world.len()).into_par_iter().map(|i| world.lidar(i)).collect();
+    let truth = frames.iter().map(|f| f.truth.iter().map(|t| t.class).collect()).collect();
+    MappedInput {
+        scans: frames.into_iter().map(|f| f.scan).collect(),
+        truth,
+        describe: "LiDAR sweeps labelled by the simulated network".into(),
+        network_seconds: 0.0,
+    }
+}
+
+/// The camera frames labelled by the ONNX network; the network's per-pixel calls
+/// replace the simulated network's in `cameras` (for the reprojection table).
+fn network_input(cameras: &mut [CameraFrame], model: &Path, threads: usize, stride: usize) -> Result<MappedInput> {
+    let mut segmenter = Segmenter::load(model, threads).context("cannot load the segmentation network")?;
+    let bar = progress::bar(cameras.len() as u64, "segmenting the camera frames");
+    let t = Instant::now();
+    let (mut scans, mut truth) = (Vec::new(), Vec::new());
+    for (i, c) in cameras.iter_mut().enumerate() {
+        let seg = segmenter.segment(&c.rgb, c.width, c.height).with_context(|| format!("camera frame {i}"))?;
+        if seg.num_classes > NUM_CLASSES as usize {
+            bail!(
+                "the model {} has {} semantic classes, the synthetic world {NUM_CLASSES}",
+                model.display(),
+                seg.num_classes
+            );
+        }
+        let intrinsics = Intrinsics { fx: c.fx, fy: c.fy, cx: c.cx, cy: c.cy };
+        let scan =
+            backproject(&seg, &c.depth, intrinsics, c.pose, stride).with_context(|| format!("camera frame {i}"))?;
+        let mut classes = Vec::with_capacity(scan.len());
+        for v in (0..c.height).step_by(stride) {
+            for u in (0..c.width).step_by(stride) {
+                if c.depth[v * c.width + u] > 0.0 {
+                    classes.push(c.truth_class[v * c.width + u] as u32);
+                }
+            }
+        }
+        debug_assert_eq!(classes.len(), scan.len());
+        for p in 0..c.width * c.height {
+            if c.depth[p] > 0.0 {
+                c.pred_class[p] = seg.classes[p];
+                c.pred_traversable[p] = u8::from(seg.traversable_probability[p] > 0.5);
+            }
+        }
+        scans.push(scan);
+        truth.push(classes);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(MappedInput {
+        scans,
+        truth,
+        describe: format!("camera frames labelled by the network {}", model.display()),
+        network_seconds: t.elapsed().as_secs_f64(),
+    })
 }
 
 /// Runs the demo with the built-in configuration (plus `sets`), writing into `out`.
@@ -145,27 +249,35 @@ pub fn run(out: &Path, sets: &[String]) -> Result<DemoOutcome> {
     let cfg = default_config(sets)?;
     let world = dataset::synthetic_world(&cfg)?;
     let mut map = setup::new_map(&cfg)?;
+    let mut cameras: Vec<CameraFrame> = (0..world.len()).into_par_iter().map(|i| world.camera(i)).collect();
+    let input = match cfg.path("model") {
+        None => lidar_input(&world),
+        Some(model) => {
+            let threads = cfg.i64_or("model_threads", 0).max(0) as usize;
+            let stride = cfg.i64_or("stride", 1);
+            if stride < 1 {
+                bail!("parameter `stride` must be at least 1, got {stride}");
+            }
+            network_input(&mut cameras, &model, threads, stride as usize)?
+        }
+    };
 
-    let bar = progress::bar(world.len() as u64, "mapping the synthetic world");
-    let mut frames = Vec::with_capacity(world.len());
+    let bar = progress::bar(input.scans.len() as u64, "mapping the synthetic world");
     let t_map = Instant::now();
-    for i in 0..world.len() {
-        let f = world.lidar(i);
-        map.insert(&f.scan).with_context(|| format!("synthetic scan {i}"))?;
-        frames.push(f);
+    for (i, scan) in input.scans.iter().enumerate() {
+        map.insert(scan).with_context(|| format!("synthetic scan {i}"))?;
         bar.inc(1);
     }
     bar.finish_and_clear();
     let mapping_seconds = t_map.elapsed().as_secs_f64();
-    let cameras: Vec<CameraFrame> = (0..world.len()).into_par_iter().map(|i| world.camera(i)).collect();
 
     let reprojection = eval::eval_reprojection(&map, &TRAVERSABILITY_LAYERS, &cameras)?;
     // Dense enough that every cell and every pixel gets samples.
     let samples = world.surface_samples(map.geometry().resolution() / 2.0);
     let truth = eval::cell_truth(&samples, &map);
-    let voxel = eval::eval_voxels(&map, &TRAVERSABILITY_LAYERS, &truth, &eval::last_network_call(&frames, &map))?;
-    let semantic = eval::eval_points_with(&map, "semantic", frames.len(), &[], |i| {
-        Ok((frames[i].scan.clone(), frames[i].truth.iter().map(|t| t.class).collect()))
+    let voxel = eval::eval_voxels(&map, &TRAVERSABILITY_LAYERS, &truth, &eval::last_network_call(&input.scans, &map))?;
+    let semantic = eval::eval_points_with(&map, "semantic", input.scans.len(), &[], |i| {
+        Ok((input.scans[i].clone(), input.truth[i].clone()))
     })?;
     let variance = eval::mean_variance(&map, &TRAVERSABILITY_LAYERS)?;
 
@@ -197,6 +309,8 @@ pub fn run(out: &Path, sets: &[String]) -> Result<DemoOutcome> {
         "images": images,
         "training_frames": training_frames,
         "scans": world.len(),
+        "input": input.describe,
+        "network_seconds": input.network_seconds,
         "mapping_seconds": mapping_seconds,
         "config": cfg.to_json(),
     });
@@ -217,7 +331,11 @@ pub fn table(m: &Value) -> String {
             r["mean_iou"].as_f64().unwrap_or(0.0)
         )
     };
-    let mut t = format!("{:<34} {:>8} {:>8} {:>8}\n", "traversability IoU (%)", "untrav.", "trav.", "mean");
+    let mut t = String::new();
+    if let Some(input) = m["input"].as_str() {
+        t.push_str(&format!("input: {input}\n"));
+    }
+    t.push_str(&format!("{:<34} {:>8} {:>8} {:>8}\n", "traversability IoU (%)", "untrav.", "trav.", "mean"));
     t.push_str(&format!("reprojection, {} pixels:\n", m["pixels"]));
     for (k, name) in [
         ("segmentation", "  single-frame segmentation"),
@@ -244,6 +362,10 @@ pub fn table(m: &Value) -> String {
         m["traversability_variance"]["traversability_mapping"].as_f64().unwrap_or(0.0),
         m["traversability_variance"]["semantic_traversability_mapping"].as_f64().unwrap_or(0.0)
     ));
+    if m["friction"]["cells"].as_u64() == Some(0) {
+        t.push_str("friction: no measurements in the input\n");
+        return t;
+    }
     t.push_str(&format!(
         "friction mean abs error: {:.4} (prior {:.4}) over {} cells\n",
         m["friction"]["mean_abs_error"].as_f64().unwrap_or(0.0),

@@ -1,7 +1,8 @@
 //! mlmap: multilayer Bayesian kernel inference mapping.
 //!
 //! The facade over the workspace: the map core ([`core`]), the layer plugins
-//! ([`semantic`], [`occupancy`]), the dataset readers ([`datasets`]), and the
+//! ([`semantic`], [`occupancy`]), the dataset readers ([`datasets`]), the camera
+//! front end ([`frontend`]: ONNX segmentation, `mlmap segment`, `model:` datasets), and the
 //! configuration, evaluation and benchmark code the `mlmap` command uses.
 //!
 //! ```no_run
@@ -30,11 +31,14 @@ pub mod layers;
 pub mod octomap_baseline;
 pub mod progress;
 pub mod render;
+pub mod segment;
+pub mod segmented;
 pub mod setup;
 pub mod summary;
 
 pub use mlmap_core as core;
 pub use mlmap_datasets as datasets;
+pub use mlmap_frontend as frontend;
 pub use mlmap_gaussian as gaussian;
 pub use mlmap_occupancy as occupancy;
 pub use mlmap_semantic as semantic;

@@ -41,9 +41,29 @@ enum Command {
     Demo {
         #[arg(long, default_value = "demo_out")]
         out: PathBuf,
-        /// Override a built-in parameter: --set key=value (repeatable).
+        /// Override a built-in parameter: --set key=value (repeatable; `synthetic.seed=11`).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Map the camera frames labelled by this ONNX network instead of the simulated
+        /// network's LiDAR labels (same as --set model=FILE).
+        #[arg(long)]
+        model: Option<PathBuf>,
+    },
+    /// Segment every PNG/JPG of a folder with the ONNX network: writes OUT/<stem>_semantic.png
+    /// (class ids), OUT/<stem>_traversability.png (round(255·P(traversable))) and
+    /// OUT/<stem>_overlay.png (image blended with the label set's colours).
+    Segment {
+        /// ONNX model (input `image`, outputs `semantic_logits`, `traversability_logits`).
+        #[arg(long)]
+        model: PathBuf,
+        /// Folder of images (sorted by name).
+        #[arg(long)]
+        images: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// Label set for the overlay colours (built-in name or file; default: synthetic).
+        #[arg(long)]
+        label_set: Option<String>,
     },
     /// Map a dataset and write DIR/map.mlmap and DIR/summary.json.
     Run {
@@ -187,8 +207,13 @@ fn print(json_mode: bool, value: &serde_json::Value, human: impl FnOnce() -> Str
 
 fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
-        Command::Demo { out, sets } => {
-            let outcome = mlmap::demo::run(out, sets)?;
+        Command::Demo { out, sets, model } => {
+            let mut sets = sets.clone();
+            if let Some(m) = model {
+                // A JSON string is a YAML scalar that survives any path.
+                sets.push(format!("model={}", serde_json::to_string(&m.display().to_string())?));
+            }
+            let outcome = mlmap::demo::run(out, &sets)?;
             print(cli.json, &outcome.metrics, || {
                 format!(
                     "{}written to {}: map.mlmap, metrics.json, {} images ({:.1} s)\n",
@@ -198,6 +223,11 @@ fn run(cli: &Cli) -> Result<()> {
                     outcome.metrics["seconds"].as_f64().unwrap_or(0.0)
                 )
             });
+        }
+        Command::Segment { model, images, out, label_set } => {
+            let (v, human) =
+                mlmap::segment::run_cli(model, images, out, cli.threads.unwrap_or(0), label_set.as_deref())?;
+            print(cli.json, &v, || human);
         }
         Command::Run { cfg, out } => {
             let c = load_config(cfg)?;

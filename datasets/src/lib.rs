@@ -9,6 +9,9 @@
 //!   LA3DM-style folders `dir/prefix_<n>.pcd`;
 //! - [`kitti`]: SemanticKITTI / KITTI odometry sequences ([`SemanticKitti`]),
 //!   with input labels and ground truth from separate label folders;
+//! - [`tartanair`]: TartanAir trajectory folders ([`TartanAir`]: RGB, `.npy` depth, NED poses);
+//! - [`rgbd`]: plain RGB-D folders ([`Rgbd`], `format: rgbd`), the layout `mlmap demo` writes;
+//!   both are [`CameraSource`]s, so a front end can label their frames itself;
 //! - [`labels`]: label sets ([`LabelSet`]) read from `config/labels/*.yaml`.
 //!
 //! Every failure is a [`DatasetError`] that names the file and what is wrong.
@@ -47,6 +50,7 @@ pub mod kitti;
 pub mod labels;
 pub mod pcd;
 pub mod pcd_sequence;
+pub mod rgbd;
 pub mod source;
 pub mod synthetic;
 pub mod tartanair;
@@ -59,5 +63,6 @@ pub use kitti::{SemanticKitti, SemanticKittiOptions};
 pub use labels::{LabelClass, LabelSet};
 pub use pcd::{parse_pcd, read_pcd, read_pcd_header, write_pcd, PcdEncoding, PcdField, PcdHeader, ScalarKind};
 pub use pcd_sequence::PcdSequence;
-pub use source::ScanSource;
+pub use rgbd::{Rgbd, RgbdOptions};
+pub use source::{CameraSource, RgbdFrame, ScanSource};
 pub use tartanair::{TartanAir, TartanAirOptions, TartanFrame};

@@ -1,6 +1,8 @@
 //! The seam between datasets and the mapper: anything that yields scans by index.
 
-use mlmap_core::Scan;
+use std::path::PathBuf;
+
+use mlmap_core::{Scan, Transform};
 
 use crate::error::DatasetError;
 use crate::kitti::SemanticKitti;
@@ -24,6 +26,45 @@ pub trait ScanSource: Send + Sync {
 
     /// One line for logs and summaries: what is read from where.
     fn describe(&self) -> String;
+}
+
+/// One frame of an RGB-D camera dataset: the image, its depth, the pinhole
+/// intrinsics, the pose and the per-pixel label channels the dataset has.
+/// Images are row-major, `width × height`; pixel `(u, v)` looks along
+/// `((u - cx)/fx, (v - cy)/fy, 1)` in the optical frame (x right, y down, z forward).
+#[derive(Clone, Debug)]
+pub struct RgbdFrame {
+    pub width: usize,
+    pub height: usize,
+    /// 3 bytes (R, G, B) per pixel.
+    pub rgb: Vec<u8>,
+    /// Depth along the optical axis in metres; 0 where invalid.
+    pub depth: Vec<f32>,
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    /// Optical frame → map frame.
+    pub camera_to_world: Transform,
+    /// Class id per pixel (0 = unlabelled), when the dataset has a label folder.
+    pub labels: Option<Vec<u32>>,
+    /// Traversability per pixel (0, 1, `NaN` = unknown), when the dataset has one.
+    pub traversability: Option<Vec<f32>>,
+    /// The RGB file (for messages).
+    pub image_path: PathBuf,
+}
+
+/// A [`ScanSource`] whose scans come from RGB-D frames: a front end can read
+/// the frames, label them itself (e.g. with a segmentation network) and
+/// back-project them with the same pixel rule as the reader's own scans.
+pub trait CameraSource: ScanSource {
+    fn frame(&self, i: usize) -> Result<RgbdFrame, DatasetError>;
+
+    /// Pixels deeper than this (metres) are not back-projected.
+    fn max_depth(&self) -> f32;
+
+    /// Every `stride`-th row and column is back-projected.
+    fn stride(&self) -> usize;
 }
 
 impl ScanSource for PcdSequence {

@@ -19,14 +19,14 @@
 //! 0.0 / 1.0; any other integer value (e.g. 8 or 255, "unknown") becomes `NaN`; float `.npy`
 //! traversability in `[0, 1]` is kept, other values become `NaN`.
 
-mod npy;
+pub(crate) mod npy;
 
 use std::path::{Path, PathBuf};
 
 use mlmap_core::{Scan, Transform};
 
 use crate::error::{parse_exact_numbers, read_text, DatasetError};
-use crate::source::ScanSource;
+use crate::source::{CameraSource, RgbdFrame, ScanSource};
 use npy::{read_npy_f32, read_npy_u32};
 
 /// Per-pixel labels and traversability of one frame, where configured.
@@ -261,6 +261,35 @@ impl ScanSource for TartanAir {
     }
 }
 
+impl CameraSource for TartanAir {
+    fn frame(&self, i: usize) -> Result<RgbdFrame, DatasetError> {
+        let f = TartanAir::frame(self, i)?;
+        let o = &self.options;
+        Ok(RgbdFrame {
+            width: f.width,
+            height: f.height,
+            rgb: f.rgb,
+            depth: f.depth,
+            fx: o.fx,
+            fy: o.fy,
+            cx: o.cx,
+            cy: o.cy,
+            camera_to_world: f.camera_to_world,
+            labels: f.labels,
+            traversability: f.traversability,
+            image_path: self.image_path(i),
+        })
+    }
+
+    fn max_depth(&self) -> f32 {
+        self.options.max_depth
+    }
+
+    fn stride(&self) -> usize {
+        self.options.stride
+    }
+}
+
 /// Reads `pose_left.txt`: one `tx ty tz qx qy qz qw` line per frame (trailing blank lines allowed).
 fn read_tartan_poses(path: &Path) -> Result<Vec<Transform>, DatasetError> {
     let text = read_text(path)?;
@@ -283,13 +312,13 @@ fn read_tartan_poses(path: &Path) -> Result<Vec<Transform>, DatasetError> {
     Ok(poses)
 }
 
-fn decode_png(path: &Path) -> Result<image::DynamicImage, DatasetError> {
+pub(crate) fn decode_png(path: &Path) -> Result<image::DynamicImage, DatasetError> {
     let bytes = crate::error::read_bytes(path)?;
     image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
         .map_err(|e| DatasetError::invalid(path, format!("cannot decode PNG: {e}")))
 }
 
-fn check_size(path: &Path, found: (usize, usize), expected: (usize, usize)) -> Result<(), DatasetError> {
+pub(crate) fn check_size(path: &Path, found: (usize, usize), expected: (usize, usize)) -> Result<(), DatasetError> {
     if found == expected {
         return Ok(());
     }
@@ -318,11 +347,11 @@ fn read_integer_image(path: &Path, width: usize, height: usize) -> Result<Vec<u3
     }
 }
 
-fn read_labels(path: &Path, width: usize, height: usize) -> Result<Vec<u32>, DatasetError> {
+pub(crate) fn read_labels(path: &Path, width: usize, height: usize) -> Result<Vec<u32>, DatasetError> {
     read_integer_image(path, width, height)
 }
 
-fn read_traversability(path: &Path, width: usize, height: usize) -> Result<Vec<f32>, DatasetError> {
+pub(crate) fn read_traversability(path: &Path, width: usize, height: usize) -> Result<Vec<f32>, DatasetError> {
     if path.extension().is_some_and(|e| e == "npy") {
         if let Ok(array) = read_npy_f32(path) {
             check_size(path, (array.width, array.height), (width, height))?;

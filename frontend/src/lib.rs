@@ -3,6 +3,9 @@
 //! `semantic_logits` and `traversability_logits`) through onnxruntime and turns
 //! a segmented RGB-D frame into a labelled [`mlmap_core::Scan`] for the map.
 //!
+//! The `mlmap` command uses it for `mlmap segment`, for camera datasets with a
+//! `model:` (`src/segmented.rs`) and for `mlmap demo --model`.
+//!
 //! onnxruntime is loaded at run time ([`runtime`]): from `ORT_DYLIB_PATH`, or
 //! from the project's `.venv` (the PyPI wheel installed by `scripts/setup.sh`),
 //! found from the current directory upwards. A missing library or model is an

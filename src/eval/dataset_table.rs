@@ -22,7 +22,7 @@ pub fn synthetic_voxel_table(map: &Map, cfg: &RawConfig, layers: &[&str]) -> Res
     let world = dataset::synthetic_world(cfg)?;
     let frames: Vec<_> = (0..world.len()).into_par_iter().map(|i| world.lidar(i)).collect();
     let truth = cell_truth(&world.surface_samples(map.geometry().resolution() / 2.0), map);
-    Ok(Some(eval_voxels(map, layers, &truth, &last_network_call(&frames, map))?))
+    Ok(Some(eval_voxels(map, layers, &truth, &last_network_call(frames.iter().map(|f| &f.scan), map))?))
 }
 
 /// Which protocol was used, and the table.

@@ -5,10 +5,10 @@
 use std::collections::HashMap;
 
 use anyhow::{anyhow, Result};
-use mlmap_core::{CellIndex, Map};
+use mlmap_core::{CellIndex, Map, Scan};
 use serde::Serialize;
 
-use mlmap_datasets::synthetic::{LidarFrame, SurfaceTruth};
+use mlmap_datasets::synthetic::SurfaceTruth;
 
 use super::binary::{BinaryIou, IouRow};
 
@@ -41,13 +41,14 @@ pub fn cell_truth(samples: &[([f32; 3], SurfaceTruth)], map: &Map) -> HashMap<Ce
     truth
 }
 
-/// The memoryless baseline of the voxel table: each cell keeps the network's last call.
-pub fn last_network_call(frames: &[LidarFrame], map: &Map) -> HashMap<CellIndex, bool> {
+/// The memoryless baseline of the voxel table: each cell keeps the network's
+/// last call (the scans' `traversability`, in order).
+pub fn last_network_call<'a>(scans: impl IntoIterator<Item = &'a Scan>, map: &Map) -> HashMap<CellIndex, bool> {
     let geo = map.geometry();
     let mut calls = HashMap::new();
-    for f in frames {
-        let Some(t) = &f.scan.traversability else { continue };
-        for (p, &v) in f.scan.map_points().iter().zip(t) {
+    for scan in scans {
+        let Some(t) = &scan.traversability else { continue };
+        for (p, &v) in scan.map_points().iter().zip(t) {
             if let (Ok(c), true) = (geo.cell_of_f32(*p), v.is_finite()) {
                 calls.insert(c, v > 0.5);
             }

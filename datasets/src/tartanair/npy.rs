@@ -261,8 +261,7 @@ impl Parser<'_> {
     }
 }
 
-/// Builds a version-1.0 `.npy` file image (for tests).
-#[cfg(test)]
+/// Builds a version-1.0 `.npy` file image of a C-order `(H, W)` array.
 pub(crate) fn npy_bytes(descr: &str, shape: (usize, usize), data: &[u8]) -> Vec<u8> {
     let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': ({}, {}), }}", shape.0, shape.1);
     while (10 + header.len() + 1) % 64 != 0 {
