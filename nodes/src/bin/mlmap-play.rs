@@ -64,6 +64,10 @@ fn run(args: Args) -> Result<()> {
         clouds
             .wait_for_subscribers(Some(Duration::from_secs_f64(args.wait)))
             .map_err(|e| anyhow!("no subscriber on {} after {} s: {e}", args.topic, args.wait))?;
+        // The mapper's TF listener must be connected too, or the first transforms are lost.
+        tf.wait_for_subscribers(Some(Duration::from_secs_f64(args.wait)))
+            .map_err(|e| anyhow!("no subscriber on /tf after {} s: {e}", args.wait))?;
+        std::thread::sleep(Duration::from_millis(300));
     }
     let period = 1.0 / args.rate.max(1e-3);
     let (start, wall) = (rosrust::now(), Instant::now());

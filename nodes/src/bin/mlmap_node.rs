@@ -19,12 +19,19 @@ fn main() {
         let (server, _services) = MapServer::start(map, &cfg, "map")?;
         let place = Placement::from_config(&cfg, "map", scalar_fields);
         let tf = TfListener::new()?;
-        let _sub = rosrust::subscribe("cloud_in", 100, move |cloud: PointCloud2| match scan_of(&cloud, &tf, &place) {
-            Ok(scan) => {
-                server.insert(&scan, &describe(&cloud));
-            }
-            Err(e) => {
-                rosrust::ros_err!("{} dropped: {e:#}; the map is unchanged", describe(&cloud));
+        let _sub = rosrust::subscribe("cloud_in", 100, move |cloud: PointCloud2| {
+            rosrust::ros_debug!("{} received", describe(&cloud));
+            match scan_of(&cloud, &tf, &place) {
+                Ok(scan) => {
+                    let start = std::time::Instant::now();
+                    if server.insert(&scan, &describe(&cloud)) {
+                        let ms = start.elapsed().as_secs_f64() * 1e3;
+                        rosrust::ros_info!("{} mapped: {} points in {ms:.0} ms", describe(&cloud), scan.len());
+                    }
+                }
+                Err(e) => {
+                    rosrust::ros_err!("{} dropped: {e:#}; the map is unchanged", describe(&cloud));
+                }
             }
         })
         .map_err(|e| anyhow::anyhow!("cannot subscribe to cloud_in: {e}"))?;

@@ -1,0 +1,175 @@
+//! `mlmap play` of SemanticKITTI 08 into `mlmap_node` gives semantic and
+//! traversability markers and, through `~save_map`, the offline map; malformed
+//! clouds, clouds without TF and empty clouds are dropped and the node lives on.
+
+mod common;
+
+use std::process::Command;
+use std::time::Duration;
+
+use common::*;
+use mlmap_core::Map;
+use mlmap_nodes::cloud::encode;
+use mlmap_nodes::markers::cube_count;
+use mlmap_nodes::msg::geometry_msgs::TransformStamped;
+use mlmap_nodes::msg::sensor_msgs::PointCloud2;
+use mlmap_nodes::msg::tf2_msgs::TFMessage;
+use mlmap_nodes::msg::visualization_msgs::MarkerArray;
+
+const METHOD: &str = "config/methods/bgkoctomap.yaml";
+const DATASET: &str = "config/datasets/semantickitti_multilayer.yaml";
+
+fn occupied(map: &Map, layer: usize) -> usize {
+    map.summary().layers[layer].states.get("occupied").copied().unwrap_or(0)
+}
+
+/// Every layer's blocks and statistics are the same.
+fn assert_same_maps(a: &Map, b: &Map) {
+    assert_eq!(a.scans(), b.scans());
+    let (la, lb): (Vec<_>, Vec<_>) = (a.layers().collect(), b.layers().collect());
+    assert_eq!(la.len(), lb.len());
+    for ((l1, g1), (l2, g2)) in la.iter().zip(&lb) {
+        assert_eq!(l1.name(), l2.name());
+        let keys = g1.sorted_keys();
+        assert_eq!(keys, g2.sorted_keys(), "layer {}: blocks differ", l1.name());
+        for k in keys {
+            let (x, y) = (g1.block(k).unwrap(), g2.block(k).unwrap());
+            assert!(x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()), "layer {}: block differs", l1.name());
+        }
+    }
+}
+
+fn call_service(name: &str) -> String {
+    let out = Command::new("rosservice").args(["call", name]).output().expect("rosservice");
+    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "rosservice call {name}: {text}");
+    text
+}
+
+#[test]
+fn play_semantickitti_into_node_and_save_the_offline_map() {
+    let Some(_guard) = master_or_skip("play_semantickitti_into_node_and_save_the_offline_map") else { return };
+    if shared_data("semantickitti/sequences/08").is_none() {
+        eprintln!(
+            "SKIPPED play_semantickitti_into_node_and_save_the_offline_map: ../shared/data/semantickitti is absent"
+        );
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let saved = dir.path().join("live.mlmap");
+    let node = "/test_mlmap_node";
+    load_params(
+        node,
+        &[METHOD, DATASET],
+        // bgkoctomap.yaml names /occupied_cells_vis_array; MLM's dataset files set /semantic_map.
+        &[
+            ("sensor_frame", "sensor"),
+            ("publish_period", "0.2"),
+            ("topic", "/semantic_map"),
+            ("map_file", saved.to_str().unwrap()),
+        ],
+    );
+    let semantic = Latest::<MarkerArray>::new("/semantic_map");
+    let traversability = Latest::<MarkerArray>::new("/traversability_map");
+    let coupled = Latest::<MarkerArray>::new("/semantic_traversability_map");
+    let mut mapper =
+        Proc::spawn(env!("CARGO_BIN_EXE_mlmap_node"), &["__name:=test_mlmap_node", "cloud_in:=/test_kitti/cloud"]);
+    wait_for_node(node, Duration::from_secs(20));
+    run(
+        env!("CARGO_BIN_EXE_mlmap-play"),
+        &["--method", METHOD, "--dataset", DATASET, "--topic", "/test_kitti/cloud", "--rate", "2", "__name:=test_play"],
+    );
+
+    let offline = offline_map(METHOD, DATASET);
+    let want = occupied(&offline, 0);
+    let got = settled_count(&semantic, Duration::from_secs(2), Duration::from_secs(90));
+    assert!(mapper.alive(), "mlmap_node died");
+    eprintln!("semantic markers {got}, offline occupied cells {want}");
+    assert_eq!(got, want);
+    let trav = traversability.get().map_or(0, |m| cube_count(&m));
+    assert!(trav > 1000, "traversability markers: {trav}");
+    assert!(coupled.get().is_some_and(|m| cube_count(&m) > 1000));
+
+    let said = call_service(&format!("{node}/save_map"));
+    assert!(said.contains("success: True"), "{said}");
+    let live = mlmap::setup::load_map(&saved).unwrap();
+    assert_same_maps(&live, &offline);
+}
+
+fn send_tf(tf: &rosrust::Publisher<TFMessage>, child: &str, stamp: rosrust::Time) {
+    let mut t = TransformStamped::default();
+    t.header.frame_id = "map".into();
+    t.header.stamp = stamp;
+    t.child_frame_id = child.into();
+    t.transform.rotation.w = 1.0;
+    tf.send(TFMessage { transforms: vec![t] }).unwrap();
+}
+
+#[test]
+fn malformed_clouds_leave_the_node_alive_and_the_map_untouched() {
+    let Some(_guard) = master_or_skip("malformed_clouds_leave_the_node_alive_and_the_map_untouched") else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let saved = dir.path().join("after.mlmap");
+    let node = "/test_robust_node";
+    load_params(
+        node,
+        &["config/methods/semantic_bki.yaml"],
+        &[
+            ("num_class", "4"),
+            ("tf_timeout", "0.5"),
+            ("publish_period", "0"),
+            ("topic", "/test_robust/semantic"),
+            ("map_file", saved.to_str().unwrap()),
+        ],
+    );
+    let markers = Latest::<MarkerArray>::new("/test_robust/semantic");
+    let mut mapper =
+        Proc::spawn(env!("CARGO_BIN_EXE_mlmap_node"), &["__name:=test_robust_node", "cloud_in:=/test_robust/cloud"]);
+    wait_for_node(node, Duration::from_secs(20));
+    let clouds = rosrust::publish::<PointCloud2>("/test_robust/cloud", 100).unwrap();
+    let tf = rosrust::publish::<TFMessage>("/tf", 100).unwrap();
+    clouds.wait_for_subscribers(Some(Duration::from_secs(10))).unwrap();
+    tf.wait_for_subscribers(Some(Duration::from_secs(10))).unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+
+    let stamp = rosrust::now();
+    send_tf(&tf, "lidar", stamp);
+    std::thread::sleep(Duration::from_millis(200));
+    let points: Vec<[f32; 3]> =
+        (0..200).map(|i| [1.0 + (i % 20) as f32 * 0.1, 1.0 + (i / 20) as f32 * 0.1, 0.5]).collect();
+    let labels = vec![2.0f32; points.len()];
+    let good = encode("lidar", stamp, &points, &[("label", &labels)]);
+
+    let mut bad = Vec::new();
+    let mut c = good.clone();
+    c.point_step = 8; // fields beyond the point
+    bad.push(c);
+    let mut c = good.clone();
+    c.fields.retain(|f| f.name != "z");
+    bad.push(c);
+    let mut c = good.clone();
+    c.data.truncate(c.data.len() / 2);
+    bad.push(c);
+    bad.push(encode("lidar", stamp, &[], &[("label", &[])]));
+    bad.push(encode("no_such_frame", stamp, &points, &[("label", &labels)]));
+    let mut nan = points.clone();
+    nan[3] = [f32::NAN; 3];
+    bad.push(encode("lidar", stamp, &nan, &[("label", &vec![9.0; points.len()])])); // label 9 ≥ num_class 4
+    for c in bad {
+        clouds.send(c).unwrap();
+    }
+    std::thread::sleep(Duration::from_secs(2));
+    assert!(mapper.alive(), "mlmap_node died on malformed input");
+    let ping = Command::new("rosnode").args(["ping", "-c", "1", node]).output().unwrap();
+    assert!(ping.status.success(), "rosnode ping: {}", String::from_utf8_lossy(&ping.stdout));
+
+    clouds.send(good).unwrap();
+    let deadline = std::time::Instant::now() + Duration::from_secs(20);
+    while markers.get().is_none_or(|m| cube_count(&m) == 0) && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    assert!(markers.get().is_some_and(|m| cube_count(&m) > 0), "the good cloud after the bad ones was not mapped");
+    call_service(&format!("{node}/save_map"));
+    let live = mlmap::setup::load_map(&saved).unwrap();
+    assert_eq!(live.scans(), 1, "only the good cloud is in the map");
+}
