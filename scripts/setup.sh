@@ -42,3 +42,12 @@ for p in "${ROS_MSG_PACKAGES[@]}"; do
   [ -d "/usr/share/$p/msg" ] || [ -d "/usr/share/$p/srv" ] || { echo "setup: /usr/share/$p is missing" >&2; exit 1; }
   ln -sfn "/usr/share/$p" ".build/rosmsg/$p"
 done
+
+# A catkin-style prefix whose lib/mlmap/ links to the node binaries, so that
+# roslaunch finds them (scripts/ros-env.sh puts it on CMAKE_PREFIX_PATH).
+ROS_NODES=(mlmap_node la3dm_server pose_to_tf mlmap-play kitti_node tartanair_node bgkoctomap_semantics_node)
+mkdir -p .build/ros/lib/mlmap
+touch .build/ros/.catkin
+for b in "${ROS_NODES[@]}"; do
+  ln -sfn "../../../../target/release/$b" ".build/ros/lib/mlmap/$b"
+done

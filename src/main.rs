@@ -137,6 +137,13 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Publish a dataset as PointCloud2 + TF to a ROS master (runs `mlmap-play`, built with
+    /// the ROS nodes; `mlmap play --help` lists its options).
+    #[command(disable_help_flag = true)]
+    Play {
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
 }
 
 #[derive(Subcommand)]
@@ -338,6 +345,7 @@ fn run(cli: &Cli) -> Result<()> {
                 )
             });
         }
+        Command::Play { args } => play(args)?,
         Command::Label { dataset, method, sets, out } => {
             let v = mlmap::label::run(dataset, method.as_deref(), sets, out)?;
             print(cli.json, &v, || format!("{}{}", mlmap::label::table(&v), mlmap::label::written_to(out, &v)));
@@ -375,6 +383,25 @@ fn run(cli: &Cli) -> Result<()> {
                 )
             });
         }
+    }
+    Ok(())
+}
+
+/// Runs `mlmap-play` from beside this executable (it needs rosrust, so it is
+/// built in the `nodes/` crate, not in this one).
+fn play(args: &[String]) -> Result<()> {
+    let exe = std::env::current_exe()?;
+    let player = exe.with_file_name("mlmap-play");
+    if !player.exists() {
+        anyhow::bail!(
+            "mlmap play needs {}: build the ROS nodes with `cargo build --release -p mlmap-nodes` \
+             (scripts/setup.sh installs Debian's ROS)",
+            player.display()
+        );
+    }
+    let status = std::process::Command::new(&player).args(args).status()?;
+    if !status.success() {
+        anyhow::bail!("{} exited with {status}", player.display());
     }
     Ok(())
 }

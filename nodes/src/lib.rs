@@ -4,6 +4,7 @@
 //! See `docs/ros.md` for topics, parameters and launch files.
 
 pub mod cloud;
+pub mod dataset_node;
 pub mod ingest;
 pub mod markers;
 pub mod msg;

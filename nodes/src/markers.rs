@@ -4,7 +4,8 @@
 //!
 //! mlmap never merges cells, so every cube is in marker 0, whose size is the
 //! map's real resolution (the original hard-coded 0.1 m and drew cubes at the
-//! wrong size at other resolutions). Which cells and colours:
+//! wrong size at other resolutions); the empty levels go out as DELETE, which
+//! RViz accepts where it reports an empty ADD as an error. Which cells and colours:
 //! - semantic: OCCUPIED cells in their class's label-set colour;
 //! - traversability (and any Beta layer that is not occupancy): cells with
 //!   evidence, green if P(traversable) > 0.5 else red — only where the map's
@@ -39,7 +40,9 @@ pub fn marker_array(cubes: &Cubes, resolution: f64, frame: &str, stamp: rosrust:
             if level == 0 {
                 m.header.stamp = stamp;
             }
-            m.action = Marker::ADD as i32;
+            // RViz flags an empty CUBE_LIST as an error; an empty level deletes its marker instead.
+            let empty = level != 0 || cubes.is_empty();
+            m.action = if empty { Marker::DELETE as i32 } else { Marker::ADD as i32 };
             m.pose.orientation.w = 1.0;
             let size = resolution * f64::powi(2.0, level as i32);
             (m.scale.x, m.scale.y, m.scale.z) = (size, size, size);
@@ -199,6 +202,8 @@ mod tests {
         assert_eq!(a.markers[1].header.stamp.sec, 0);
         assert_eq!(cube_count(&a), 2);
         assert_eq!(a.markers[0].colors[1].g, 1.0);
+        assert_eq!(a.markers[0].action, Marker::ADD as i32);
+        assert!(a.markers[1..].iter().all(|m| m.action == Marker::DELETE as i32));
     }
 
     #[test]
