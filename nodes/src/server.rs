@@ -108,8 +108,18 @@ fn topics(map: &Map, cfg: &RawConfig) -> Result<Vec<Topic>> {
 }
 
 impl MapServer {
-    /// Starts serving `map`: advertises the marker topics and the services under `~`.
+    /// Starts serving `map`: advertises the marker topics and the services `~save_map`, `~reset`.
     pub fn start(map: Map, cfg: &RawConfig, default_frame: &str) -> Result<(MapServer, Vec<rosrust::Service>)> {
+        Self::start_with_services(map, cfg, default_frame, "~")
+    }
+
+    /// As [`MapServer::start`], with the services under `prefix` (e.g. `~traversability/`).
+    pub fn start_with_services(
+        map: Map,
+        cfg: &RawConfig,
+        default_frame: &str,
+        prefix: &str,
+    ) -> Result<(MapServer, Vec<rosrust::Service>)> {
         let topics = topics(&map, cfg)?;
         let map_file = cfg.path("map_file").unwrap_or_else(|| PathBuf::from("mlmap_map.mlmap"));
         let octomap_file = cfg.path("octomap_file").filter(|p| !p.as_os_str().is_empty());
@@ -122,7 +132,7 @@ impl MapServer {
             max_z: cfg.f64_or("max_z", 0.0),
             files: Arc::new((map_file, octomap_file)),
         };
-        let services = server.services()?;
+        let services = server.services(prefix)?;
         let flusher = server.clone();
         std::thread::spawn(move || {
             while rosrust::is_ok() {
@@ -212,11 +222,13 @@ impl MapServer {
         Ok(said)
     }
 
-    fn services(&self) -> Result<Vec<rosrust::Service>> {
+    fn services(&self, prefix: &str) -> Result<Vec<rosrust::Service>> {
         let saver = self.clone();
-        let save = rosrust::service::<Trigger, _>("~save_map", move |_| {
+        let prefix = prefix.to_string();
+        let services_prefix = prefix.clone();
+        let save = rosrust::service::<Trigger, _>(&format!("{prefix}save_map"), move |_| {
             // Paths are read at call time, so `rosparam set ~map_file ...` before a call works.
-            let param = |key: &str| rosrust::param(&format!("~{key}")).and_then(|p| p.get::<String>().ok());
+            let param = |key: &str| rosrust::param(&format!("{prefix}{key}")).and_then(|p| p.get::<String>().ok());
             let map_file = param("map_file").map(PathBuf::from).unwrap_or_else(|| saver.files.0.clone());
             let octomap = match param("octomap_file") {
                 Some(p) if p.is_empty() => None,
@@ -231,16 +243,16 @@ impl MapServer {
                 }
             })
         })
-        .map_err(|e| anyhow!("cannot offer ~save_map: {e}"))?;
+        .map_err(|e| anyhow!("cannot offer {services_prefix}save_map: {e}"))?;
         let resetter = self.clone();
-        let reset = rosrust::service::<Trigger, _>("~reset", move |_| {
+        let reset = rosrust::service::<Trigger, _>(&format!("{services_prefix}reset"), move |_| {
             resetter.update(|map| {
                 map.reset();
                 ((), true)
             });
             Ok(TriggerRes { success: true, message: "map cleared".into() })
         })
-        .map_err(|e| anyhow!("cannot offer ~reset: {e}"))?;
+        .map_err(|e| anyhow!("cannot offer {services_prefix}reset: {e}"))?;
         Ok(vec![save, reset])
     }
 }
