@@ -55,6 +55,14 @@ const KEYS: &[(&str, Ty, &str)] = &[
     ("input_label_prefix", Ty::Str, "SemanticKITTI input label folder"),
     ("gt_label_prefix", Ty::Str, "SemanticKITTI ground-truth label folder"),
     ("lidar_pose_file", Ty::Str, "SemanticKITTI pose file"),
+    ("bag", Ty::Str, "format: rosbag: the .bag file (relative paths: from the YAML file's folder)"),
+    ("cloud_topic", Ty::Str, "format: rosbag: the PointCloud2 topic (default: the only one)"),
+    ("pose_topic", Ty::Str, "format: rosbag: the PoseStamped topic of the sensor poses (default: the only one)"),
+    (
+        "pose_tolerance",
+        Ty::Float,
+        "format: rosbag: largest stamp difference between a cloud and its pose (s, default 0.2)",
+    ),
     ("label_set", Ty::Str, "label set file (config/labels/*.yaml) or a built-in name"),
     ("synthetic", Ty::Any, "synthetic world configuration"),
     // Read by the original nodes; accepted here, used by the ROS nodes or ignored offline.

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{anyhow, bail, Context, Result};
+use mlmap_datasets::rosbag::{BagOptions, RosBagSource};
 use mlmap_datasets::synthetic::{SyntheticConfig, SyntheticWorld};
 use mlmap_datasets::{
     CameraSource, LabelSet, PcdSequence, Rgbd, RgbdOptions, ScanSource, SemanticKitti, SemanticKittiOptions, TartanAir,
@@ -243,7 +244,21 @@ fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
             let camera = open_camera(cfg)?.expect("a camera format");
             Box::new(CameraScans(camera))
         }
-        other => bail!("unknown dataset format `{other}` (known: pcd, semantickitti, synthetic, tartanair, rgbd)"),
+        "rosbag" => {
+            let bag = cfg.path("bag").ok_or_else(|| anyhow!("`format: rosbag` needs `bag` (the .bag file)"))?;
+            let topic = |k: &str| cfg.get(k).and_then(|v| v.as_str()).map(String::from);
+            let options = BagOptions {
+                cloud_topic: topic("cloud_topic"),
+                pose_topic: topic("pose_topic"),
+                pose_tolerance: cfg.f64_or("pose_tolerance", 0.2),
+                scan_num: scan_num(cfg)?,
+                scalar_fields: cfg.structured::<Vec<String>>("scalar_fields")?.unwrap_or_default(),
+            };
+            Box::new(RosBagSource::open(bag, options)?)
+        }
+        other => {
+            bail!("unknown dataset format `{other}` (known: pcd, semantickitti, synthetic, tartanair, rgbd, rosbag)")
+        }
     })
 }
 

@@ -12,6 +12,8 @@
 //! - [`tartanair`]: TartanAir trajectory folders ([`TartanAir`]: RGB, `.npy` depth, NED poses);
 //! - [`rgbd`]: plain RGB-D folders ([`Rgbd`], `format: rgbd`), the layout `mlmap demo` writes;
 //!   both are [`CameraSource`]s, so a front end can label their frames itself;
+//! - [`rosbag`]: ROS 1 bags ([`rosbag::RosBagSource`], `format: rosbag`): PointCloud2 clouds with
+//!   the origins from a PoseStamped topic, decoded by [`pointcloud2`] (offsets, padding, endianness);
 //! - [`labels`]: label sets ([`LabelSet`]) read from `config/labels/*.yaml`.
 //!
 //! Every failure is a [`DatasetError`] that names the file and what is wrong.
@@ -50,7 +52,9 @@ pub mod kitti;
 pub mod labels;
 pub mod pcd;
 pub mod pcd_sequence;
+pub mod pointcloud2;
 pub mod rgbd;
+pub mod rosbag;
 pub mod source;
 pub mod synthetic;
 pub mod tartanair;

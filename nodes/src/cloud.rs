@@ -1,210 +1,35 @@
-//! `sensor_msgs/PointCloud2` ↔ mlmap scans.
-//!
-//! Decoding honours each field's offset, datatype and `count`, `point_step`,
-//! `row_step` (padding at the end of points and rows) and `is_bigendian`, so
-//! clouds with padded or extra fields (intensity, ring, time, ...) decode right.
-//! What a cloud may carry besides `x y z`:
-//! - `label`: the class id, any numeric type (floats are rounded);
-//! - `prob_0`, `prob_1`, ...: per-class probabilities, reduced to their argmax
-//!   as the label (the first largest wins) when there is no `label` field;
-//! - `traversability`: a 0/1 measurement or a probability;
-//! - any other field named in `scalar_fields` (a Gaussian layer's name, such
-//!   as `friction`).
-//!
-//! A malformed cloud is an error naming what is wrong; nothing is guessed.
+//! `sensor_msgs/PointCloud2` ↔ mlmap scans. Decoding is
+//! [`mlmap_datasets::pointcloud2`] (shared with the bag reader); this module
+//! converts rosrust's message to it and encodes clouds for `mlmap play`.
 
-use std::collections::BTreeMap;
-
-use thiserror::Error;
+use mlmap_datasets::pointcloud2::{self as plain, Field};
+pub use mlmap_datasets::pointcloud2::{CloudError, DecodedCloud};
 
 use crate::msg::sensor_msgs::{PointCloud2, PointField};
+use crate::tf::stamp_ns;
 
-#[derive(Debug, Error, PartialEq)]
-pub enum CloudError {
-    #[error("the cloud has no `{0}` field (fields: {1})")]
-    MissingField(String, String),
-    #[error("field `{name}` has datatype {datatype}, which is not a PointField type (1..8)")]
-    BadDatatype { name: String, datatype: u8 },
-    #[error("field `{name}` (offset {offset}, {size} bytes) does not fit in point_step {point_step}")]
-    FieldOutsidePoint { name: String, offset: u32, size: u32, point_step: u32 },
-    #[error("row_step {row_step} is smaller than width {width} × point_step {point_step}")]
-    RowTooShort { row_step: u32, width: u32, point_step: u32 },
-    #[error("data holds {got} bytes, but height {height} × row_step {row_step} needs {need}")]
-    Truncated { got: usize, need: usize, height: u32, row_step: u32 },
-    #[error("point_step is 0 for a cloud of {0} points")]
-    ZeroStep(u64),
-}
-
-/// The points and per-point channels of one cloud, in the cloud's frame.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct DecodedCloud {
-    pub points: Vec<[f32; 3]>,
-    pub labels: Option<Vec<u32>>,
-    pub traversability: Option<Vec<f32>>,
-    pub fields: BTreeMap<String, Vec<f32>>,
-}
-
-/// Reads one field of every point as f64.
-struct FieldReader {
-    offset: usize,
-    datatype: u8,
-}
-
-fn datatype_size(datatype: u8) -> Option<u32> {
-    match datatype {
-        PointField::INT8 | PointField::UINT8 => Some(1),
-        PointField::INT16 | PointField::UINT16 => Some(2),
-        PointField::INT32 | PointField::UINT32 | PointField::FLOAT32 => Some(4),
-        PointField::FLOAT64 => Some(8),
-        _ => None,
+/// rosrust's message as the plain cloud the decoder reads.
+pub fn to_plain(cloud: &PointCloud2) -> plain::PointCloud2 {
+    plain::PointCloud2 {
+        frame_id: cloud.header.frame_id.clone(),
+        stamp_ns: stamp_ns(cloud.header.stamp),
+        height: cloud.height,
+        width: cloud.width,
+        fields: cloud
+            .fields
+            .iter()
+            .map(|f| Field { name: f.name.clone(), offset: f.offset, datatype: f.datatype, count: f.count })
+            .collect(),
+        is_bigendian: cloud.is_bigendian,
+        point_step: cloud.point_step,
+        row_step: cloud.row_step,
+        data: cloud.data.clone(),
     }
-}
-
-impl FieldReader {
-    fn read(&self, point: &[u8], big_endian: bool) -> f64 {
-        let b = &point[self.offset..];
-        macro_rules! num {
-            ($t:ty, $n:expr) => {{
-                let bytes: [u8; $n] = b[..$n].try_into().expect("field inside point");
-                (if big_endian { <$t>::from_be_bytes(bytes) } else { <$t>::from_le_bytes(bytes) }) as f64
-            }};
-        }
-        match self.datatype {
-            PointField::INT8 => b[0] as i8 as f64,
-            PointField::UINT8 => b[0] as f64,
-            PointField::INT16 => num!(i16, 2),
-            PointField::UINT16 => num!(u16, 2),
-            PointField::INT32 => num!(i32, 4),
-            PointField::UINT32 => num!(u32, 4),
-            PointField::FLOAT32 => num!(f32, 4),
-            _ => num!(f64, 8),
-        }
-    }
-}
-
-/// Checks the cloud's layout; returns the readers of the named fields (None where absent).
-fn readers(cloud: &PointCloud2, names: &[&str]) -> Result<Vec<Option<FieldReader>>, CloudError> {
-    let points = cloud.width as u64 * cloud.height as u64;
-    if cloud.point_step == 0 && points > 0 {
-        return Err(CloudError::ZeroStep(points));
-    }
-    if (cloud.row_step as u64) < cloud.width as u64 * cloud.point_step as u64 {
-        return Err(CloudError::RowTooShort {
-            row_step: cloud.row_step,
-            width: cloud.width,
-            point_step: cloud.point_step,
-        });
-    }
-    let need = cloud.height as usize * cloud.row_step as usize;
-    if cloud.data.len() < need {
-        return Err(CloudError::Truncated {
-            got: cloud.data.len(),
-            need,
-            height: cloud.height,
-            row_step: cloud.row_step,
-        });
-    }
-    names
-        .iter()
-        .map(|name| {
-            let Some(f) = cloud.fields.iter().find(|f| f.name == *name) else { return Ok(None) };
-            let size = datatype_size(f.datatype)
-                .ok_or_else(|| CloudError::BadDatatype { name: f.name.clone(), datatype: f.datatype })?;
-            if f.offset as u64 + size as u64 > cloud.point_step as u64 {
-                return Err(CloudError::FieldOutsidePoint {
-                    name: f.name.clone(),
-                    offset: f.offset,
-                    size,
-                    point_step: cloud.point_step,
-                });
-            }
-            Ok(Some(FieldReader { offset: f.offset as usize, datatype: f.datatype }))
-        })
-        .collect()
-}
-
-fn field_names(cloud: &PointCloud2) -> String {
-    cloud.fields.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(" ")
-}
-
-/// Every point's bytes, row by row (skipping row padding).
-fn point_bytes(cloud: &PointCloud2) -> impl Iterator<Item = &[u8]> {
-    let (step, width) = (cloud.point_step as usize, cloud.width as usize);
-    cloud
-        .data
-        .chunks(cloud.row_step.max(1) as usize)
-        .take(cloud.height as usize)
-        .flat_map(move |row| (0..width).map(move |i| &row[i * step..(i + 1) * step]))
 }
 
 /// Decodes `x y z` and the optional channels; `scalar_fields` are extra fields to keep.
 pub fn decode(cloud: &PointCloud2, scalar_fields: &[String]) -> Result<DecodedCloud, CloudError> {
-    let prob_names: Vec<String> =
-        (0..).map(|k| format!("prob_{k}")).take_while(|n| cloud.fields.iter().any(|f| &f.name == n)).collect();
-    let mut names: Vec<&str> = vec!["x", "y", "z", "label", "traversability"];
-    names.extend(prob_names.iter().map(String::as_str));
-    names.extend(scalar_fields.iter().map(String::as_str));
-    let mut r = readers(cloud, &names)?;
-    for axis in 0..3 {
-        if r[axis].is_none() {
-            return Err(CloudError::MissingField(names[axis].to_string(), field_names(cloud)));
-        }
-    }
-    let scalars: Vec<(String, FieldReader)> = r
-        .drain(5 + prob_names.len()..)
-        .zip(scalar_fields)
-        .filter_map(|(reader, name)| reader.map(|rd| (name.clone(), rd)))
-        .collect();
-    let probs: Vec<FieldReader> = r.drain(5..).flatten().collect();
-    let mut it = r.into_iter();
-    let (x, y, z) = (it.next().flatten().unwrap(), it.next().flatten().unwrap(), it.next().flatten().unwrap());
-    let (label, trav) = (it.next().flatten(), it.next().flatten());
-
-    let big = cloud.is_bigendian;
-    let n = cloud.width as usize * cloud.height as usize;
-    let mut out = DecodedCloud { points: Vec::with_capacity(n), ..Default::default() };
-    let mut labels = (label.is_some() || !probs.is_empty()).then(|| Vec::with_capacity(n));
-    let mut travs = trav.as_ref().map(|_| Vec::with_capacity(n));
-    let mut fields: Vec<Vec<f32>> = scalars.iter().map(|_| Vec::with_capacity(n)).collect();
-    for p in point_bytes(cloud) {
-        out.points.push([x.read(p, big) as f32, y.read(p, big) as f32, z.read(p, big) as f32]);
-        if let Some(l) = labels.as_mut() {
-            l.push(match &label {
-                Some(rd) => label_value(rd.read(p, big)),
-                None => argmax(probs.iter().map(|rd| rd.read(p, big))),
-            });
-        }
-        if let (Some(t), Some(rd)) = (travs.as_mut(), &trav) {
-            t.push(rd.read(p, big) as f32);
-        }
-        for (values, (_, rd)) in fields.iter_mut().zip(&scalars) {
-            values.push(rd.read(p, big) as f32);
-        }
-    }
-    out.labels = labels;
-    out.traversability = travs;
-    out.fields = scalars.into_iter().map(|(name, _)| name).zip(fields).collect();
-    Ok(out)
-}
-
-/// A label value as a class id; negative or non-finite values become `u32::MAX`,
-/// which the map rejects as out of range (with the cloud's name in the error).
-fn label_value(v: f64) -> u32 {
-    if v.is_finite() && v >= 0.0 && v <= u32::MAX as f64 {
-        v.round() as u32
-    } else {
-        u32::MAX
-    }
-}
-
-fn argmax(values: impl Iterator<Item = f64>) -> u32 {
-    let mut best = (0u32, f64::NEG_INFINITY);
-    for (k, v) in values.enumerate() {
-        if v > best.1 {
-            best = (k as u32, v);
-        }
-    }
-    best.0
+    plain::decode(&to_plain(cloud), scalar_fields)
 }
 
 /// A dense little-endian cloud with `x y z` as FLOAT32 and the given extra
@@ -245,76 +70,14 @@ pub fn encode(frame_id: &str, stamp: rosrust::Time, points: &[[f32; 3]], channel
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn field(name: &str, offset: u32, datatype: u8) -> PointField {
-        PointField { name: name.into(), offset, datatype, count: 1 }
-    }
-
-    /// Two points with a padded layout: x y z f32, a u16 label at 14, 4 bytes padding; row padding 3.
-    fn padded(big_endian: bool) -> PointCloud2 {
-        let mut data = Vec::new();
-        for (p, label) in [([1.0f32, 2.0, 3.0], 7u16), ([-4.0, 5.5, 0.25], 300)] {
-            for v in p {
-                data.extend_from_slice(&if big_endian { v.to_be_bytes() } else { v.to_le_bytes() });
-            }
-            data.extend_from_slice(&[0, 0]);
-            data.extend_from_slice(&if big_endian { label.to_be_bytes() } else { label.to_le_bytes() });
-            data.extend_from_slice(&[9; 4]);
-        }
-        data.extend_from_slice(&[0; 3]);
-        PointCloud2 {
-            height: 1,
-            width: 2,
-            fields: vec![
-                field("x", 0, PointField::FLOAT32),
-                field("y", 4, PointField::FLOAT32),
-                field("z", 8, PointField::FLOAT32),
-                field("label", 14, PointField::UINT16),
-            ],
-            is_bigendian: big_endian,
-            point_step: 20,
-            row_step: 43,
-            data,
-            ..Default::default()
-        }
-    }
+    use rosrust::RosMsg;
 
     #[test]
-    fn offsets_padding_and_endianness() {
-        for big in [false, true] {
-            let d = decode(&padded(big), &[]).unwrap();
-            assert_eq!(d.points, vec![[1.0, 2.0, 3.0], [-4.0, 5.5, 0.25]]);
-            assert_eq!(d.labels, Some(vec![7, 300]));
-            assert_eq!(d.traversability, None);
-        }
-    }
-
-    #[test]
-    fn malformed_clouds_are_named_errors() {
-        let mut c = padded(false);
-        c.data.truncate(30);
-        assert!(matches!(decode(&c, &[]), Err(CloudError::Truncated { got: 30, need: 43, .. })));
-        let mut c = padded(false);
-        c.point_step = 12;
-        c.row_step = 24;
-        assert!(matches!(decode(&c, &[]), Err(CloudError::FieldOutsidePoint { .. })));
-        let mut c = padded(false);
-        c.row_step = 10;
-        assert!(matches!(decode(&c, &[]), Err(CloudError::RowTooShort { .. })));
-        let mut c = padded(false);
-        c.fields.remove(2);
-        assert_eq!(decode(&c, &[]), Err(CloudError::MissingField("z".into(), "x y label".into())));
-        let mut c = padded(false);
-        c.fields[3].datatype = 0;
-        assert!(matches!(decode(&c, &[]), Err(CloudError::BadDatatype { .. })));
-    }
-
-    #[test]
-    fn probabilities_become_the_argmax_label_and_round_trip() {
+    fn encoded_clouds_round_trip_through_ros_serialisation() {
         let pts = [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]];
         let c = encode(
             "map",
-            rosrust::Time::default(),
+            rosrust::Time { sec: 3, nsec: 7 },
             &pts,
             &[("prob_0", &[0.1, 0.5]), ("prob_1", &[0.7, 0.2]), ("prob_2", &[0.2, 0.3]), ("friction", &[0.4, 0.9])],
         );
@@ -322,12 +85,11 @@ mod tests {
         assert_eq!(d.points, pts.to_vec());
         assert_eq!(d.labels, Some(vec![1, 0]));
         assert_eq!(d.fields["friction"], vec![0.4, 0.9]);
-    }
-
-    #[test]
-    fn negative_labels_are_out_of_range() {
-        assert_eq!(label_value(-1.0), u32::MAX);
-        assert_eq!(label_value(f64::NAN), u32::MAX);
-        assert_eq!(label_value(3.4), 3);
+        // The plain parser reads rosrust's serialisation, as a bag stores it (without
+        // the length prefix of the wire format).
+        let bytes = c.encode_vec().unwrap();
+        let parsed = plain::parse_ros(&bytes[4..]).unwrap();
+        assert_eq!(parsed, to_plain(&c));
+        assert_eq!(parsed.stamp_ns, 3_000_000_007);
     }
 }

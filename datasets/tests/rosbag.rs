@@ -1,0 +1,43 @@
+//! ROS bags as datasets: LA3DM's sim_structured bag (clouds in /map, poses
+//! about 40 ms later) and a bag without poses.
+
+use std::path::PathBuf;
+
+use mlmap_datasets::rosbag::{BagOptions, RosBagSource};
+use mlmap_datasets::ScanSource;
+
+fn shared(rel: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data").join(rel);
+    if !p.exists() {
+        eprintln!("SKIPPED: {} is absent", p.display());
+    }
+    p.exists().then_some(p)
+}
+
+#[test]
+fn sim_structured_bag_pairs_clouds_with_their_poses() {
+    let Some(bag) = shared("la3dm-sim/sim_structured/sim_structured.bag") else { return };
+    let source = RosBagSource::open(&bag, BagOptions { pose_tolerance: 0.2, ..Default::default() }).unwrap();
+    assert_eq!(source.len(), 12);
+    let first = source.scan(0).unwrap();
+    assert_eq!(first.points.len(), 3500);
+    assert!(first.to_map.is_identity(), "the clouds are already in /map");
+    // The first pose of the bag: (1, 1, 0.1), as the PCD's VIEWPOINT.
+    assert!((first.origin[0] - 1.0).abs() < 1e-3 && (first.origin[2] - 0.1).abs() < 1e-3, "{:?}", first.origin);
+    let fourth = source.scan(3).unwrap();
+    assert!((fourth.origin[0] - 4.0).abs() < 1e-3, "scan 3 takes its own pose, not the previous one");
+
+    let strict = RosBagSource::open(&bag, BagOptions { pose_tolerance: 0.001, ..Default::default() }).unwrap();
+    let e = strict.scan(0).unwrap_err().to_string();
+    assert!(e.contains("no pose within 0.001 s"), "{e}");
+}
+
+#[test]
+fn a_bag_without_poses_or_with_a_wrong_topic_is_a_named_error() {
+    let Some(bag) = shared("rosbag/luminar_pointcloud2.bag") else { return };
+    let e = RosBagSource::open(&bag, BagOptions::default()).err().unwrap().to_string();
+    assert!(e.contains("geometry_msgs/PoseStamped topics"), "{e}");
+    let asked = BagOptions { cloud_topic: Some("/nope".into()), ..Default::default() };
+    let e = RosBagSource::open(&bag, asked).err().unwrap().to_string();
+    assert!(e.contains("no topic /nope") && e.contains("/luminar_pointcloud"), "{e}");
+}
