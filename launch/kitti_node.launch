@@ -1,8 +1,10 @@
-<!-- kitti_node: maps a KITTI odometry sequence from disk (SemanticKITTI layout). -->
+<!-- kitti_node: maps a KITTI sequence from disk. Default: MultiLayerMapping's camera
+     layout with the kitti_15 settings (set dir:=); dataset:=semantickitti_multilayer
+     maps the shared SemanticKITTI LiDAR sequence instead. -->
 <launch>
   <arg name="method" default="bgkoctomap"/>
-  <arg name="dataset" default="semantickitti_multilayer"/>
-  <arg name="dir" default="$(find mlmap)/../shared/data/semantickitti/sequences/08"/>
+  <arg name="dataset" default="kitti_15"/>
+  <arg name="dir"/>
   <arg name="rviz" default="false"/>
 
   <node pkg="mlmap" type="kitti_node" name="kitti_node" output="screen">

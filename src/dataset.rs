@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{anyhow, bail, Context, Result};
+use mlmap_datasets::kitti_camera::{KittiCamera, KittiCameraOptions};
 use mlmap_datasets::rosbag::{BagOptions, RosBagSource};
 use mlmap_datasets::synthetic::{SyntheticConfig, SyntheticWorld};
 use mlmap_datasets::{
@@ -244,6 +245,23 @@ fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
             let camera = open_camera(cfg)?.expect("a camera format");
             Box::new(CameraScans(camera))
         }
+        "kitti" => {
+            let d = KittiCameraOptions::default();
+            let folder = |k: &str, default: &str| {
+                cfg.get(k).and_then(|v| v.as_str()).unwrap_or(default).trim_end_matches('/').to_string()
+            };
+            let options = KittiCameraOptions {
+                fx: cfg.f64_or("fx", d.fx),
+                fy: cfg.f64_or("fy", d.fy),
+                cx: cfg.f64_or("cx", d.cx),
+                cy: cfg.f64_or("cy", d.cy),
+                depth_scaling: cfg.f64_or("depth_scaling", d.depth_scaling),
+                scan_num: scan_num(cfg)?,
+                semantic_folder: folder("semantic_img_folder", &d.semantic_folder),
+                traversability_folder: folder("traversability_img_folder", &d.traversability_folder),
+            };
+            Box::new(KittiCamera::open(dir(cfg)?, options)?)
+        }
         "rosbag" => {
             let bag = cfg.path("bag").ok_or_else(|| anyhow!("`format: rosbag` needs `bag` (the .bag file)"))?;
             let topic = |k: &str| cfg.get(k).and_then(|v| v.as_str()).map(String::from);
@@ -257,7 +275,7 @@ fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
             Box::new(RosBagSource::open(bag, options)?)
         }
         other => {
-            bail!("unknown dataset format `{other}` (known: pcd, semantickitti, synthetic, tartanair, rgbd, rosbag)")
+            bail!("unknown dataset format `{other}` (known: pcd, semantickitti, kitti, synthetic, tartanair, rgbd, rosbag)")
         }
     })
 }

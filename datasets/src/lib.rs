@@ -49,6 +49,7 @@
 
 pub mod error;
 pub mod kitti;
+pub mod kitti_camera;
 pub mod labels;
 pub mod pcd;
 pub mod pcd_sequence;

@@ -1,7 +1,9 @@
-//! `kitti_node`: maps KITTI odometry sequences (the SemanticKITTI layout: velodyne/, labels or predictions, poses.txt, calib.txt)
+//! `kitti_node`: maps KITTI camera sequences in MultiLayerMapping's layout
+//! (`format: kitti`: CameraTrajectory.txt, depth_img/, semantic_seg/), or,
+//! with `format: semantickitti`, KITTI odometry LiDAR sequences,
 //! from the private parameters, publishing markers after every scan; see
 //! [`mlmap_nodes::dataset_node`].
 
 fn main() {
-    mlmap_nodes::run_node("kitti_node", || mlmap_nodes::dataset_node::run("semantickitti"));
+    mlmap_nodes::run_node("kitti_node", || mlmap_nodes::dataset_node::run("kitti"));
 }
