@@ -64,6 +64,9 @@ enum Command {
         /// Label set for the overlay colours (built-in name or file; default: synthetic).
         #[arg(long)]
         label_set: Option<String>,
+        /// Images per network run (consecutive images of the same size are batched).
+        #[arg(long, default_value_t = 1)]
+        batch: usize,
     },
     /// Map a dataset and write DIR/map.mlmap and DIR/summary.json.
     Run {
@@ -231,9 +234,9 @@ fn run(cli: &Cli) -> Result<()> {
                 )
             });
         }
-        Command::Segment { model, images, out, label_set } => {
-            let (v, human) =
-                mlmap::segment::run_cli(model, images, out, cli.threads.unwrap_or(0), label_set.as_deref())?;
+        Command::Segment { model, images, out, label_set, batch } => {
+            let threads = cli.threads.unwrap_or(0);
+            let (v, human) = mlmap::segment::run_cli(model, images, out, threads, *batch, label_set.as_deref())?;
             print(cli.json, &v, || human);
         }
         Command::Run { cfg, out } => {

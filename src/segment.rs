@@ -73,35 +73,47 @@ pub fn overlay(rgb: &RgbImage, segmentation: &Segmentation, set: &LabelSet) -> R
     out
 }
 
-/// Segments one image and writes its three PNGs; returns the segmentation.
-fn segment_one(
-    segmenter: &mut Segmenter,
-    path: &Path,
-    out: &Path,
-    set: &LabelSet,
-) -> Result<(String, Segmentation, f64)> {
-    let rgb = read_rgb(path)?;
+/// Writes the three PNGs of one segmented image; returns its stem.
+fn write_outputs(path: &Path, rgb: &RgbImage, seg: &Segmentation, out: &Path, set: &LabelSet) -> Result<String> {
     let (w, h) = (rgb.width(), rgb.height());
-    let t = Instant::now();
-    let seg = segmenter.segment(rgb.as_raw(), w as usize, h as usize).with_context(|| path.display().to_string())?;
-    let ms = t.elapsed().as_secs_f64() * 1e3;
-    if seg.num_classes > set.num_classes() as usize {
-        bail!(
-            "{}: the model {} has {} semantic classes, more than the {} of label set `{}` (choose another with --label-set)",
-            path.display(),
-            segmenter.model().display(),
-            seg.num_classes,
-            set.num_classes(),
-            set.name
-        );
-    }
     let stem = path.file_stem().and_then(|s| s.to_str()).ok_or_else(|| anyhow!("{}: bad file name", path.display()))?;
     let grey = |v: Vec<u8>| GrayImage::from_raw(w, h, v).expect("segmentation size");
     render::save_any(&grey(seg.classes.clone()), &out.join(format!("{stem}_semantic.png")))?;
     let trav = seg.traversable_probability.iter().map(|&p| traversability_grey(p)).collect();
     render::save_any(&grey(trav), &out.join(format!("{stem}_traversability.png")))?;
-    render::save(&overlay(&rgb, &seg, set), &out.join(format!("{stem}_overlay.png")))?;
-    Ok((stem.to_string(), seg, ms))
+    render::save(&overlay(rgb, seg, set), &out.join(format!("{stem}_overlay.png")))?;
+    Ok(stem.to_string())
+}
+
+/// Segments images of one size in one network run and writes their PNGs;
+/// returns (stem, segmentation, ms per image) for each.
+fn segment_group(
+    segmenter: &mut Segmenter,
+    group: &[(PathBuf, RgbImage)],
+    out: &Path,
+    set: &LabelSet,
+) -> Result<Vec<(String, Segmentation, f64)>> {
+    let (w, h) = (group[0].1.width() as usize, group[0].1.height() as usize);
+    let inputs: Vec<&[u8]> = group.iter().map(|(_, rgb)| rgb.as_raw().as_slice()).collect();
+    let t = Instant::now();
+    let names = || group.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>().join(", ");
+    let segs = segmenter.segment_batch(&inputs, w, h).with_context(names)?;
+    let ms = t.elapsed().as_secs_f64() * 1e3 / group.len() as f64;
+    let mut done = Vec::with_capacity(group.len());
+    for ((path, rgb), seg) in group.iter().zip(segs) {
+        if seg.num_classes > set.num_classes() as usize {
+            bail!(
+                "{}: the model {} has {} semantic classes, more than the {} of label set `{}` (choose another with --label-set)",
+                path.display(),
+                segmenter.model().display(),
+                seg.num_classes,
+                set.num_classes(),
+                set.name
+            );
+        }
+        done.push((write_outputs(path, rgb, &seg, out, set)?, seg, ms));
+    }
+    Ok(done)
 }
 
 /// Runs `mlmap segment`; returns the JSON summary and the human-readable report.
@@ -110,6 +122,7 @@ pub fn run_cli(
     images: &Path,
     out: &Path,
     threads: usize,
+    batch: usize,
     label_set: Option<&str>,
 ) -> Result<(Value, String)> {
     let files = list_images(images)?;
@@ -120,16 +133,24 @@ pub fn run_cli(
     let bar = progress::bar(files.len() as u64, "segmenting");
     let mut histogram = vec![0u64; set.num_classes() as usize];
     let (mut ms, mut traversable, mut pixels, mut stems) = (Vec::new(), 0u64, 0u64, Vec::new());
-    for path in &files {
-        let (stem, seg, t) = segment_one(&mut segmenter, path, out, &set)?;
-        for &c in &seg.classes {
-            histogram[c as usize] += 1;
+    // Batches of up to `batch` consecutive images, split where the size changes.
+    for chunk in files.chunks(batch.max(1)) {
+        let mut images: Vec<(PathBuf, RgbImage)> = Vec::with_capacity(chunk.len());
+        for path in chunk {
+            images.push((path.clone(), read_rgb(path)?));
         }
-        traversable += seg.traversable_probability.iter().filter(|&&p| p >= 0.5).count() as u64;
-        pixels += seg.classes.len() as u64;
-        ms.push(t);
-        stems.push(stem);
-        bar.inc(1);
+        for group in images.chunk_by(|a, b| a.1.dimensions() == b.1.dimensions()) {
+            for (stem, seg, t) in segment_group(&mut segmenter, group, out, &set)? {
+                for &c in &seg.classes {
+                    histogram[c as usize] += 1;
+                }
+                traversable += seg.traversable_probability.iter().filter(|&&p| p >= 0.5).count() as u64;
+                pixels += seg.classes.len() as u64;
+                ms.push(t);
+                stems.push(stem);
+                bar.inc(1);
+            }
+        }
     }
     bar.finish_and_clear();
     let mean_ms = ms.iter().sum::<f64>() / ms.len() as f64;

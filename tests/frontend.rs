@@ -116,6 +116,27 @@ fn segment_writes_label_images_equal_to_the_segmenter() {
         assert!(overlay.as_rgb8().is_some());
     }
     assert!(!out.path().join("notes_semantic.png").exists());
+
+    // Batched runs give the same labels (up to rounding ties of batched kernels).
+    let batched = tempfile::tempdir().unwrap();
+    let o = mlmap(&[
+        "segment",
+        "--model",
+        s(&model()),
+        "--images",
+        s(images.path()),
+        "--out",
+        s(batched.path()),
+        "--batch",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for stem in ["a_frame", "b_frame", "c_frame"] {
+        let read = |dir: &Path| image::open(dir.join(format!("{stem}_semantic.png"))).unwrap().to_luma8().into_raw();
+        let (one, two) = (read(out.path()), read(batched.path()));
+        let same = one.iter().zip(&two).filter(|(a, b)| a == b).count();
+        assert!(same as f64 >= 0.999 * one.len() as f64, "{stem}: {same} of {} labels agree", one.len());
+    }
 }
 
 #[test]

@@ -32,8 +32,8 @@ pub enum SegmenterError {
     InputSize { model: PathBuf, got: usize, expected: usize, width: usize, height: usize },
     #[error("model `{}`: inference failed: {message}", model.display())]
     Inference { model: PathBuf, message: String },
-    #[error("model `{}`: output `{name}` has shape {shape:?}, expected [1, C, {height}, {width}]", model.display())]
-    OutputShape { model: PathBuf, name: String, shape: Vec<usize>, width: usize, height: usize },
+    #[error("model `{}`: output `{name}` has shape {shape:?}, expected [{batch}, C, {height}, {width}]", model.display())]
+    OutputShape { model: PathBuf, name: String, shape: Vec<usize>, batch: usize, width: usize, height: usize },
     #[error("model `{}`: {classes} semantic classes do not fit in u8 labels", model.display())]
     TooManyClasses { model: PathBuf, classes: usize },
 }
@@ -118,17 +118,29 @@ impl Segmenter {
 
     /// Segments one `width × height` RGB image (3 bytes per pixel, row-major).
     pub fn segment(&mut self, rgb: &[u8], width: usize, height: usize) -> Result<Segmentation> {
+        Ok(self.segment_batch(&[rgb], width, height)?.pop().expect("one image in, one out"))
+    }
+
+    /// Segments several `width × height` RGB images in one run of the network
+    /// (a batch of `images.len()`); the results are in the same order.
+    pub fn segment_batch(&mut self, images: &[&[u8]], width: usize, height: usize) -> Result<Vec<Segmentation>> {
         let expected = width * height * 3;
-        if rgb.len() != expected || width == 0 || height == 0 {
-            return Err(SegmenterError::InputSize {
-                model: self.model.clone(),
-                got: rgb.len(),
-                expected,
-                width,
-                height,
-            });
+        for rgb in images {
+            if rgb.len() != expected || width == 0 || height == 0 {
+                return Err(SegmenterError::InputSize {
+                    model: self.model.clone(),
+                    got: rgb.len(),
+                    expected,
+                    width,
+                    height,
+                });
+            }
         }
-        let input = to_nchw(rgb, width, height);
+        if images.is_empty() {
+            return Ok(Vec::new());
+        }
+        let batch = images.len();
+        let input = to_nchw(images, width, height);
         let model = self.model.clone();
         let fail = |message: String| SegmenterError::Inference { model: model.clone(), message };
         let tensor = TensorRef::from_array_view(&input).map_err(|e| fail(e.to_string()))?;
@@ -141,11 +153,12 @@ impl Segmenter {
             })?;
             let array = value.try_extract_array::<f32>().map_err(|e| fail(e.to_string()))?;
             let shape = array.shape().to_vec();
-            if shape.len() != 4 || shape[0] != 1 || shape[1] == 0 || shape[2] != height || shape[3] != width {
+            if shape.len() != 4 || shape[0] != batch || shape[1] == 0 || shape[2] != height || shape[3] != width {
                 return Err(SegmenterError::OutputShape {
                     model: self.model.clone(),
                     name: name.to_string(),
                     shape,
+                    batch,
                     width,
                     height,
                 });
@@ -162,43 +175,52 @@ impl Segmenter {
         let traversability = traversability.into_dimensionality::<Ix4>().map_err(|e| fail(e.to_string()))?;
 
         let n = width * height;
-        let mut classes = vec![0u8; n];
-        let mut class_probabilities = vec![0f32; num_classes * n];
-        let mut traversable_probability = vec![0f32; n];
         let mut logits = vec![0f32; num_classes];
         let mut probs = vec![0f32; num_classes];
-        for v in 0..height {
-            for u in 0..width {
-                let i = v * width + u;
-                for (c, l) in logits.iter_mut().enumerate() {
-                    *l = semantic[[0, c, v, u]];
-                }
-                classes[i] = softmax(&logits, &mut probs) as u8;
-                for (c, p) in probs.iter().enumerate() {
-                    class_probabilities[c * n + i] = *p;
-                }
-                traversable_probability[i] = match traversability.shape()[1] {
-                    1 => sigmoid(traversability[[0, 0, v, u]]),
-                    _ => {
-                        let t0 = traversability[[0, 0, v, u]];
-                        let t1 = traversability[[0, 1, v, u]];
-                        // softmax over the two classes = sigmoid of the difference
-                        sigmoid(t1 - t0)
+        let mut out = Vec::with_capacity(batch);
+        for b in 0..batch {
+            let mut classes = vec![0u8; n];
+            let mut class_probabilities = vec![0f32; num_classes * n];
+            let mut traversable_probability = vec![0f32; n];
+            for v in 0..height {
+                for u in 0..width {
+                    let i = v * width + u;
+                    for (c, l) in logits.iter_mut().enumerate() {
+                        *l = semantic[[b, c, v, u]];
                     }
-                };
+                    classes[i] = softmax(&logits, &mut probs) as u8;
+                    for (c, p) in probs.iter().enumerate() {
+                        class_probabilities[c * n + i] = *p;
+                    }
+                    traversable_probability[i] = match traversability.shape()[1] {
+                        1 => sigmoid(traversability[[b, 0, v, u]]),
+                        // softmax over the two classes = sigmoid of the difference
+                        _ => sigmoid(traversability[[b, 1, v, u]] - traversability[[b, 0, v, u]]),
+                    };
+                }
             }
+            out.push(Segmentation {
+                width,
+                height,
+                num_classes,
+                classes,
+                class_probabilities,
+                traversable_probability,
+            });
         }
-        Ok(Segmentation { width, height, num_classes, classes, class_probabilities, traversable_probability })
+        Ok(out)
     }
 }
 
-/// RGB bytes (row-major, interleaved) → `1×3×H×W` floats in `[0, 1]`.
-fn to_nchw(rgb: &[u8], width: usize, height: usize) -> Array4<f32> {
-    let mut input = Array4::<f32>::zeros((1, 3, height, width));
-    for (i, px) in rgb.chunks_exact(3).enumerate() {
-        let (v, u) = (i / width, i % width);
-        for c in 0..3 {
-            input[[0, c, v, u]] = px[c] as f32 / 255.0;
+/// RGB images (row-major, interleaved) → `N×3×H×W` floats in `[0, 1]`.
+fn to_nchw(images: &[&[u8]], width: usize, height: usize) -> Array4<f32> {
+    let mut input = Array4::<f32>::zeros((images.len(), 3, height, width));
+    for (b, rgb) in images.iter().enumerate() {
+        for (i, px) in rgb.chunks_exact(3).enumerate() {
+            let (v, u) = (i / width, i % width);
+            for c in 0..3 {
+                input[[b, c, v, u]] = px[c] as f32 / 255.0;
+            }
         }
     }
     input
@@ -243,8 +265,9 @@ mod tests {
     #[test]
     fn nchw_layout() {
         let rgb = [255u8, 0, 51, 0, 255, 0];
-        let a = to_nchw(&rgb, 2, 1);
-        assert_eq!(a.shape(), &[1, 3, 1, 2]);
+        let a = to_nchw(&[&rgb, &rgb], 2, 1);
+        assert_eq!(a.shape(), &[2, 3, 1, 2]);
+        assert_eq!(a[[1, 0, 0, 0]], 1.0);
         assert_eq!(a[[0, 0, 0, 0]], 1.0);
         assert!((a[[0, 2, 0, 0]] - 0.2).abs() < 1e-6);
         assert_eq!(a[[0, 1, 0, 1]], 1.0);
