@@ -291,9 +291,13 @@ fn fold_block<F>(
                 continue;
             }
             for ly in yl..=yh {
-                // The association of `dist_sq`: (dz² + dy²) + dx². No test on the
-                // distance here: `weight` is 0 outside the support, adding 0 is exact.
+                // The association of `dist_sq`: (dz² + dy²) + dx². Rows beyond the
+                // support are skipped; inside a row no test: `weight` is 0 outside
+                // the support and adding 0 is exact.
                 let zy = z2 + sq[1][ly];
+                if zy >= ell_sq {
+                    continue;
+                }
                 let row = ly * nu + lz * nu * nu;
                 for lx in xl..=xh {
                     let k = table.weight(zy + sq[0][lx]);
