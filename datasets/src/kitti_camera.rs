@@ -72,7 +72,8 @@ pub struct KittiCamera {
 impl KittiCamera {
     pub fn open(dir: impl AsRef<Path>, options: KittiCameraOptions) -> Result<Self, DatasetError> {
         let dir = dir.as_ref().to_path_buf();
-        if !(options.depth_scaling > 0.0) || !(options.fx > 0.0) || !(options.fy > 0.0) {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if ![options.depth_scaling, options.fx, options.fy].into_iter().all(positive) {
             return Err(DatasetError::invalid(&dir, format!("bad KITTI camera options {options:?}")));
         }
         let mut poses = read_poses(&dir.join(TRAJECTORY_FILE))?;
