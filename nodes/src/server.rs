@@ -3,7 +3,8 @@
 //!
 //! Markers are rebuilt from the map at most every `publish_period` seconds;
 //! the last change is always published (a background thread flushes it), so
-//! RViz ends up showing the final map even when updates come faster.
+//! RViz ends up showing the final map even when updates come faster. Topics
+//! nobody subscribes to are not built until someone does.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -41,6 +42,8 @@ struct State {
     dirty: bool,
     last_publish: Option<Instant>,
     variance_max: BTreeMap<String, f32>,
+    /// Per topic: the map changed while nobody listened, so its markers were not built.
+    stale: Vec<bool>,
 }
 
 /// A live map with its publishers; clone it into callbacks.
@@ -124,7 +127,13 @@ impl MapServer {
         let map_file = cfg.path("map_file").unwrap_or_else(|| PathBuf::from("mlmap_map.mlmap"));
         let octomap_file = cfg.path("octomap_file").filter(|p| !p.as_os_str().is_empty());
         let server = MapServer {
-            state: Arc::new(Mutex::new(State { map, dirty: true, last_publish: None, variance_max: BTreeMap::new() })),
+            state: Arc::new(Mutex::new(State {
+                map,
+                dirty: true,
+                last_publish: None,
+                variance_max: BTreeMap::new(),
+                stale: vec![true; topics.len()],
+            })),
             topics: Arc::new(topics),
             frame: cfg.str_or("frame_id", default_frame).trim_start_matches('/').to_string(),
             period: Duration::from_secs_f64(cfg.f64_or("publish_period", 1.0).max(0.0)),
@@ -171,17 +180,31 @@ impl MapServer {
         })
     }
 
+    /// Rebuilds and sends the markers of the topics someone listens to, when the
+    /// map changed and the period has passed, or when a topic that was skipped
+    /// gets its first subscriber (building markers of large maps is costly, and
+    /// most of the variance maps usually have no one watching).
     fn publish_if_due(&self) {
+        let wanted: Vec<bool> = self.topics.iter().map(|t| t.publisher.subscriber_count() > 0).collect();
         let mut s = self.state.lock().expect("map lock");
-        let due = s.last_publish.is_none_or(|t| t.elapsed() >= self.period);
-        if !s.dirty || !due {
+        let refresh = s.dirty && s.last_publish.is_none_or(|t| t.elapsed() >= self.period);
+        let build: Vec<usize> = (0..self.topics.len()).filter(|&j| wanted[j] && (refresh || s.stale[j])).collect();
+        if refresh {
+            for (j, w) in wanted.iter().enumerate() {
+                s.stale[j] = !w;
+            }
+            s.dirty = false;
+            s.last_publish = Some(Instant::now());
+        }
+        if build.is_empty() {
             return;
         }
         let stamp = rosrust::now();
         let res = s.map.geometry().resolution();
-        let mut arrays = Vec::with_capacity(self.topics.len());
+        let mut arrays = Vec::with_capacity(build.len());
         let state = &mut *s;
-        for t in self.topics.iter() {
+        for &j in &build {
+            let t = &self.topics[j];
             let (layer, _) = state.map.layer(&t.layer).expect("topic of a map layer");
             let cubes: Cubes = match &t.drawing {
                 Drawing::Semantic(palette) => semantic_cubes(&state.map, layer, palette),
@@ -195,11 +218,11 @@ impl MapServer {
                 Drawing::Free => occupancy_cubes(&state.map, layer, self.min_z, self.max_z).1,
             };
             arrays.push(marker_array(&cubes, res, &self.frame, stamp));
+            state.stale[j] = false;
         }
-        s.dirty = false;
-        s.last_publish = Some(Instant::now());
         drop(s);
-        for (t, a) in self.topics.iter().zip(arrays) {
+        for (&j, a) in build.iter().zip(arrays) {
+            let t = &self.topics[j];
             if let Err(e) = t.publisher.send(a) {
                 rosrust::ros_err!("cannot publish markers of layer `{}`: {e}", t.layer);
             }
