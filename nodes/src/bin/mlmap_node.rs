@@ -16,6 +16,7 @@ fn main() {
             Some(f) => f,
             None => map.layers().filter(|(l, _)| l.kind() == "gaussian").map(|(l, _)| l.name().to_string()).collect(),
         };
+        let layers = map.layer_names().join(", ");
         let (server, _services) = MapServer::start(map, &cfg, "map")?;
         let place = Placement::from_config(&cfg, "map", scalar_fields);
         let tf = TfListener::new()?;
@@ -35,7 +36,7 @@ fn main() {
             }
         })
         .map_err(|e| anyhow::anyhow!("cannot subscribe to cloud_in: {e}"))?;
-        rosrust::ros_info!("mlmap_node: mapping clouds from {}", rosrust::name());
+        rosrust::ros_info!("{}: mapping clouds from cloud_in into layers {layers}", rosrust::name());
         rosrust::spin();
         Ok(())
     })
