@@ -7,7 +7,6 @@ mod common;
 
 use std::path::Path;
 use std::process::{Command, Stdio};
-use std::time::Duration;
 
 use common::*;
 
@@ -45,20 +44,27 @@ fn rviz_shows_the_semantic_map() {
     std::fs::create_dir_all(&out).unwrap();
     let shot = out.join("semantic_map.png");
     let _ = std::fs::remove_file(&shot);
+    // Three screenshots, 10 s apart: a slow machine may need longer to start RViz and draw.
+    let shots: Vec<_> = (0..3).map(|i| out.join(format!("shot_{i}.png"))).collect();
+    for p in &shots {
+        let _ = std::fs::remove_file(p);
+    }
     let script = format!(
         ". scripts/ros-env.sh; roslaunch mlmap semantics_static.launch rviz:=true > '{log}' 2>&1 & P=$!; \
-         sleep 25; import -window root '{shot}'; kill -INT $P; wait $P",
+         for f in {files}; do sleep 10; import -window root \"$f\"; done; kill -INT $P; wait $P",
         log = out.join("roslaunch.log").display(),
-        shot = shot.display()
+        files = shots.iter().map(|p| format!("'{}'", p.display())).collect::<Vec<_>>().join(" "),
     );
     let status = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1024x768x24", "bash", "-c", &script])
         .current_dir(&root)
         .status()
         .expect("xvfb-run");
-    assert!(status.success() || shot.exists(), "xvfb-run: {status}");
-    std::thread::sleep(Duration::from_millis(200));
-    let share = coloured_share(&shot);
+    let taken: Vec<_> = shots.iter().filter(|p| p.exists()).collect();
+    assert!(!taken.is_empty(), "no screenshot was taken (xvfb-run: {status})");
+    let (best, share) =
+        taken.iter().map(|p| (p, coloured_share(p))).max_by(|a, b| a.1.total_cmp(&b.1)).expect("a screenshot");
+    std::fs::copy(best, &shot).unwrap();
     eprintln!("screenshot {} : {:.1} % of the pixels in class colours", shot.display(), 100.0 * share);
     assert!(share > 0.02, "the semantic map is not on the screen ({:.2} % coloured)", 100.0 * share);
 }
