@@ -74,6 +74,24 @@ impl Transform {
         Transform { m }
     }
 
+    /// The unit quaternion `(x, y, z, w)` of the rotation (orthonormal rotation assumed).
+    pub fn quaternion(&self) -> [f64; 4] {
+        let m = &self.m;
+        let half_root = |v: f64| v.max(0.0).sqrt() / 2.0;
+        let w = half_root(1.0 + m[0][0] + m[1][1] + m[2][2]);
+        let x = half_root(1.0 + m[0][0] - m[1][1] - m[2][2]);
+        let y = half_root(1.0 - m[0][0] + m[1][1] - m[2][2]);
+        let z = half_root(1.0 - m[0][0] - m[1][1] + m[2][2]);
+        let signed = |v: f64, s: f64| if s < 0.0 { -v } else { v };
+        [signed(x, m[2][1] - m[1][2]), signed(y, m[0][2] - m[2][0]), signed(z, m[1][0] - m[0][1]), w]
+    }
+
+    /// The angle (radians) of the rotation between `self` and `other`: trace(Rᵀ R') = 1 + 2 cos θ.
+    pub fn rotation_angle_to(&self, other: &Transform) -> f64 {
+        let trace: f64 = (0..3).map(|i| (0..3).map(|k| self.m[k][i] * other.m[k][i]).sum::<f64>()).sum();
+        ((trace - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
+    }
+
     pub fn translation(&self) -> [f64; 3] {
         [self.m[0][3], self.m[1][3], self.m[2][3]]
     }
@@ -112,6 +130,21 @@ mod tests {
                 assert!((id.m[i][j] - want).abs() < 1e-12, "{i},{j}: {}", id.m[i][j]);
             }
         }
+    }
+
+    #[test]
+    fn quaternion_round_trips_and_angles() {
+        for q in [[0.0, 0.0, 0.0, 1.0], [0.1, -0.7, 0.3, 0.6], [0.5, 0.5, -0.5, 0.5]] {
+            let t = Transform::from_translation_quaternion([1.0, 2.0, 3.0], q);
+            let back = Transform::from_translation_quaternion([1.0, 2.0, 3.0], t.quaternion());
+            for (a, b) in t.m.iter().flatten().zip(back.m.iter().flatten()) {
+                assert!((a - b).abs() < 1e-9, "{q:?}");
+            }
+        }
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let quarter = Transform::from_translation_quaternion([5.0, 0.0, 0.0], [0.0, 0.0, h, h]);
+        assert!((Transform::IDENTITY.rotation_angle_to(&quarter) - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+        assert_eq!(quarter.rotation_angle_to(&quarter), 0.0);
     }
 
     #[test]

@@ -58,6 +58,33 @@ pub struct PointCloud2 {
     pub data: Vec<u8>,
 }
 
+/// What decoding reads of a cloud: its layout and its bytes, borrowed (a live
+/// node decodes its message in place, without copying the data).
+#[derive(Clone, Copy, Debug)]
+pub struct CloudView<'a> {
+    pub height: u32,
+    pub width: u32,
+    pub fields: &'a [Field],
+    pub is_bigendian: bool,
+    pub point_step: u32,
+    pub row_step: u32,
+    pub data: &'a [u8],
+}
+
+impl PointCloud2 {
+    pub fn view(&self) -> CloudView<'_> {
+        CloudView {
+            height: self.height,
+            width: self.width,
+            fields: &self.fields,
+            is_bigendian: self.is_bigendian,
+            point_step: self.point_step,
+            row_step: self.row_step,
+            data: &self.data,
+        }
+    }
+}
+
 #[derive(Debug, Error, PartialEq)]
 pub enum CloudError {
     #[error("the cloud has no `{0}` field (fields: {1})")]
@@ -122,7 +149,7 @@ impl FieldReader {
 }
 
 /// Checks the cloud's layout; returns the readers of the named fields (None where absent).
-fn readers(cloud: &PointCloud2, names: &[&str]) -> Result<Vec<Option<FieldReader>>, CloudError> {
+fn readers(cloud: &CloudView, names: &[&str]) -> Result<Vec<Option<FieldReader>>, CloudError> {
     let points = cloud.width as u64 * cloud.height as u64;
     if cloud.point_step == 0 && points > 0 {
         return Err(CloudError::ZeroStep(points));
@@ -162,12 +189,12 @@ fn readers(cloud: &PointCloud2, names: &[&str]) -> Result<Vec<Option<FieldReader
         .collect()
 }
 
-fn field_names(cloud: &PointCloud2) -> String {
+fn field_names(cloud: &CloudView) -> String {
     cloud.fields.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(" ")
 }
 
 /// Every point's bytes, row by row (skipping row padding).
-fn point_bytes(cloud: &PointCloud2) -> impl Iterator<Item = &[u8]> {
+fn point_bytes<'a>(cloud: &CloudView<'a>) -> impl Iterator<Item = &'a [u8]> {
     let (step, width) = (cloud.point_step as usize, cloud.width as usize);
     cloud
         .data
@@ -177,7 +204,7 @@ fn point_bytes(cloud: &PointCloud2) -> impl Iterator<Item = &[u8]> {
 }
 
 /// Decodes `x y z` and the optional channels; `scalar_fields` are extra fields to keep.
-pub fn decode(cloud: &PointCloud2, scalar_fields: &[String]) -> Result<DecodedCloud, CloudError> {
+pub fn decode(cloud: &CloudView, scalar_fields: &[String]) -> Result<DecodedCloud, CloudError> {
     let prob_names: Vec<String> =
         (0..).map(|k| format!("prob_{k}")).take_while(|n| cloud.fields.iter().any(|f| &f.name == n)).collect();
     let mut names: Vec<&str> = vec!["x", "y", "z", "label", "traversability"];
@@ -355,7 +382,7 @@ mod tests {
     #[test]
     fn offsets_padding_and_endianness() {
         for big in [false, true] {
-            let d = decode(&padded(big), &[]).unwrap();
+            let d = decode(&padded(big).view(), &[]).unwrap();
             assert_eq!(d.points, vec![[1.0, 2.0, 3.0], [-4.0, 5.5, 0.25]]);
             assert_eq!(d.labels, Some(vec![7, 300]));
             assert_eq!(d.traversability, None);
@@ -366,20 +393,20 @@ mod tests {
     fn malformed_clouds_are_named_errors() {
         let mut c = padded(false);
         c.data.truncate(30);
-        assert!(matches!(decode(&c, &[]), Err(CloudError::Truncated { got: 30, need: 43, .. })));
+        assert!(matches!(decode(&c.view(), &[]), Err(CloudError::Truncated { got: 30, need: 43, .. })));
         let mut c = padded(false);
         c.point_step = 12;
         c.row_step = 24;
-        assert!(matches!(decode(&c, &[]), Err(CloudError::FieldOutsidePoint { .. })));
+        assert!(matches!(decode(&c.view(), &[]), Err(CloudError::FieldOutsidePoint { .. })));
         let mut c = padded(false);
         c.row_step = 10;
-        assert!(matches!(decode(&c, &[]), Err(CloudError::RowTooShort { .. })));
+        assert!(matches!(decode(&c.view(), &[]), Err(CloudError::RowTooShort { .. })));
         let mut c = padded(false);
         c.fields.remove(2);
-        assert_eq!(decode(&c, &[]), Err(CloudError::MissingField("z".into(), "x y label".into())));
+        assert_eq!(decode(&c.view(), &[]), Err(CloudError::MissingField("z".into(), "x y label".into())));
         let mut c = padded(false);
         c.fields[3].datatype = 0;
-        assert!(matches!(decode(&c, &[]), Err(CloudError::BadDatatype { .. })));
+        assert!(matches!(decode(&c.view(), &[]), Err(CloudError::BadDatatype { .. })));
     }
 
     #[test]

@@ -128,7 +128,7 @@ impl ScanSource for RosBagSource {
             len: self.clouds.len(),
         })?;
         let what = format!("cloud {i} on {} (stamp {:.3} s)", self.cloud_topic, cloud.stamp_ns as f64 * 1e-9);
-        let decoded = decode(cloud, &self.options.scalar_fields)
+        let decoded = decode(&cloud.view(), &self.options.scalar_fields)
             .map_err(|e| DatasetError::invalid(&self.path, format!("{what}: {e}")))?;
         let (frame, _, position, orientation) = self.pose_at(cloud.stamp_ns).ok_or_else(|| {
             DatasetError::invalid(

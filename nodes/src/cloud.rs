@@ -2,34 +2,31 @@
 //! [`mlmap_datasets::pointcloud2`] (shared with the bag reader); this module
 //! converts rosrust's message to it and encodes clouds for `mlmap play`.
 
-use mlmap_datasets::pointcloud2::{self as plain, Field};
+use mlmap_datasets::pointcloud2::{self as plain, CloudView, Field};
 pub use mlmap_datasets::pointcloud2::{CloudError, DecodedCloud};
 
 use crate::msg::sensor_msgs::{PointCloud2, PointField};
-use crate::tf::stamp_ns;
 
-/// rosrust's message as the plain cloud the decoder reads.
-pub fn to_plain(cloud: &PointCloud2) -> plain::PointCloud2 {
-    plain::PointCloud2 {
-        frame_id: cloud.header.frame_id.clone(),
-        stamp_ns: stamp_ns(cloud.header.stamp),
-        height: cloud.height,
-        width: cloud.width,
-        fields: cloud
-            .fields
-            .iter()
-            .map(|f| Field { name: f.name.clone(), offset: f.offset, datatype: f.datatype, count: f.count })
-            .collect(),
-        is_bigendian: cloud.is_bigendian,
-        point_step: cloud.point_step,
-        row_step: cloud.row_step,
-        data: cloud.data.clone(),
-    }
+/// The fields of rosrust's message as the decoder's.
+fn fields(cloud: &PointCloud2) -> Vec<Field> {
+    let field = |f: &PointField| Field { name: f.name.clone(), offset: f.offset, datatype: f.datatype, count: f.count };
+    cloud.fields.iter().map(field).collect()
 }
 
 /// Decodes `x y z` and the optional channels; `scalar_fields` are extra fields to keep.
+/// The message's data is read in place.
 pub fn decode(cloud: &PointCloud2, scalar_fields: &[String]) -> Result<DecodedCloud, CloudError> {
-    plain::decode(&to_plain(cloud), scalar_fields)
+    let fields = fields(cloud);
+    let view = CloudView {
+        height: cloud.height,
+        width: cloud.width,
+        fields: &fields,
+        is_bigendian: cloud.is_bigendian,
+        point_step: cloud.point_step,
+        row_step: cloud.row_step,
+        data: &cloud.data,
+    };
+    plain::decode(&view, scalar_fields)
 }
 
 /// A dense little-endian cloud with `x y z` as FLOAT32 and the given extra
@@ -89,7 +86,11 @@ mod tests {
         // the length prefix of the wire format).
         let bytes = c.encode_vec().unwrap();
         let parsed = plain::parse_ros(&bytes[4..]).unwrap();
-        assert_eq!(parsed, to_plain(&c));
-        assert_eq!(parsed.stamp_ns, 3_000_000_007);
+        assert_eq!((parsed.frame_id.as_str(), parsed.stamp_ns), ("map", 3_000_000_007));
+        assert_eq!((parsed.fields, parsed.data), (fields(&c), c.data.clone()));
+        assert_eq!(
+            (parsed.height, parsed.width, parsed.is_bigendian, parsed.point_step, parsed.row_step),
+            (c.height, c.width, c.is_bigendian, c.point_step, c.row_step)
+        );
     }
 }

@@ -56,35 +56,8 @@ fn sensor_tf(frame: &str, to_map: &Transform, origin: [f64; 3]) -> TFMessage {
     t.child_frame_id = "sensor".into();
     (t.transform.translation.x, t.transform.translation.y, t.transform.translation.z) =
         (origin[0], origin[1], origin[2]);
-    let q = quaternion(to_map);
+    let q = to_map.quaternion();
     (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z, t.transform.rotation.w) =
         (q[0], q[1], q[2], q[3]);
     TFMessage { transforms: vec![t] }
-}
-
-/// The unit quaternion (x, y, z, w) of a transform's rotation.
-fn quaternion(t: &Transform) -> [f64; 4] {
-    let m = &t.m;
-    let w = (1.0 + m[0][0] + m[1][1] + m[2][2]).max(0.0).sqrt() / 2.0;
-    let x = (1.0 + m[0][0] - m[1][1] - m[2][2]).max(0.0).sqrt() / 2.0;
-    let y = (1.0 - m[0][0] + m[1][1] - m[2][2]).max(0.0).sqrt() / 2.0;
-    let z = (1.0 - m[0][0] - m[1][1] + m[2][2]).max(0.0).sqrt() / 2.0;
-    let sign = |v: f64, s: f64| if s < 0.0 { -v } else { v };
-    [sign(x, m[2][1] - m[1][2]), sign(y, m[0][2] - m[2][0]), sign(z, m[1][0] - m[0][1]), w]
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn quaternion_round_trips() {
-        for q in [[0.0, 0.0, 0.0, 1.0], [0.1, -0.7, 0.3, 0.6], [0.5, 0.5, -0.5, 0.5]] {
-            let t = Transform::from_translation_quaternion([1.0, 2.0, 3.0], q);
-            let back = Transform::from_translation_quaternion([1.0, 2.0, 3.0], quaternion(&t));
-            for (a, b) in t.m.iter().flatten().zip(back.m.iter().flatten()) {
-                assert!((a - b).abs() < 1e-9, "{q:?}");
-            }
-        }
-    }
 }

@@ -19,16 +19,10 @@ use mlmap_nodes::{params, run_node, server::MapServer, tf::TfListener};
 /// Fewest downsampled points a cloud needs (the original skips ≤ 5).
 const MIN_POINTS: usize = 6;
 
-fn rotation_angle(a: &Transform, b: &Transform) -> f64 {
-    // trace(Aᵀ B) = 1 + 2 cos θ
-    let trace: f64 = (0..3).map(|i| (0..3).map(|k| a.m[k][i] * b.m[k][i]).sum::<f64>()).sum();
-    ((trace - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
-}
-
 fn moved(last: &Transform, now: &Transform, min_translation: f64, min_rotation: f64) -> bool {
     let (a, b) = (last.translation(), now.translation());
     let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
-    d > min_translation || rotation_angle(last, now) > min_rotation
+    d > min_translation || last.rotation_angle_to(now) > min_rotation
 }
 
 fn main() {

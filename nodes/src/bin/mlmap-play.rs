@@ -74,7 +74,7 @@ fn run(args: Args) -> Result<()> {
     for i in 0..scans.len() {
         let scan = scans.scan(i).map_err(|e| anyhow!("scan {i}: {e}"))?;
         let stamp = stamp_after(start, i as f64 * period);
-        let points: Vec<[f32; 3]> = scan.points.iter().map(|&p| scan.to_map.apply_f32(p)).collect();
+        let points = scan.map_points();
         let labels: Option<Vec<f32>> = scan.labels.as_ref().map(|l| l.iter().map(|&v| v as f32).collect());
         let mut channels: Vec<(&str, &[f32])> = Vec::new();
         if let Some(l) = &labels {
