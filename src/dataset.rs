@@ -247,9 +247,7 @@ fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
         }
         "kitti" => {
             let d = KittiCameraOptions::default();
-            let folder = |k: &str, default: &str| {
-                cfg.get(k).and_then(|v| v.as_str()).unwrap_or(default).trim_end_matches('/').to_string()
-            };
+            let folder = |k: &str, default: String| label_folder(cfg, k).unwrap_or(default);
             let options = KittiCameraOptions {
                 fx: cfg.f64_or("fx", d.fx),
                 fy: cfg.f64_or("fy", d.fy),
@@ -257,8 +255,8 @@ fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
                 cy: cfg.f64_or("cy", d.cy),
                 depth_scaling: cfg.f64_or("depth_scaling", d.depth_scaling),
                 scan_num: scan_num(cfg)?,
-                semantic_folder: folder("semantic_img_folder", &d.semantic_folder),
-                traversability_folder: folder("traversability_img_folder", &d.traversability_folder),
+                semantic_folder: folder("semantic_img_folder", d.semantic_folder),
+                traversability_folder: folder("traversability_img_folder", d.traversability_folder),
             };
             Box::new(KittiCamera::open(dir(cfg)?, options)?)
         }

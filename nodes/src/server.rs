@@ -202,6 +202,8 @@ impl MapServer {
         let stamp = rosrust::now();
         let res = s.map.geometry().resolution();
         let mut arrays = Vec::with_capacity(build.len());
+        // An occupancy layer's occupied and free cubes come from one pass over its cells.
+        let mut occupancy: BTreeMap<&str, (Cubes, Cubes)> = BTreeMap::new();
         let state = &mut *s;
         for &j in &build {
             let t = &self.topics[j];
@@ -214,8 +216,12 @@ impl MapServer {
                     let max = state.variance_max.entry(t.layer.clone()).or_insert(0.0);
                     variance_cubes(&state.map, layer, max)
                 }
-                Drawing::Occupied => occupancy_cubes(&state.map, layer, self.min_z, self.max_z).0,
-                Drawing::Free => occupancy_cubes(&state.map, layer, self.min_z, self.max_z).1,
+                Drawing::Occupied | Drawing::Free => {
+                    let pair = occupancy
+                        .entry(t.layer.as_str())
+                        .or_insert_with(|| occupancy_cubes(&state.map, layer, self.min_z, self.max_z));
+                    std::mem::take(if matches!(t.drawing, Drawing::Occupied) { &mut pair.0 } else { &mut pair.1 })
+                }
             };
             arrays.push(marker_array(&cubes, res, &self.frame, stamp));
             state.stale[j] = false;
