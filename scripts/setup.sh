@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs what mlmap needs to build and test on Debian 12 (bookworm):
+# Installs what mlmap needs to build and test on Debian 12 (bookworm): a C/C++
+# compiler (the cxx OctoMap bridge, the bag reader's bzip2/lz4);
 # liboctomap (the OctoMap bridge) and octomap-tools (its interop tests);
 # Debian's PyTorch and ONNX for the training package, and onnxruntime from
 # PyPI in a project venv (.venv, which also sees Debian's torch).
@@ -7,7 +8,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-APT_PACKAGES=(pkg-config liboctomap-dev octomap-tools
+APT_PACKAGES=(pkg-config g++ liboctomap-dev octomap-tools
   python3-torch python3-onnx python3-pytest python3-numpy python3-venv python3-pil
   ros-core rosbash ros-std-msgs ros-sensor-msgs ros-geometry-msgs ros-visualization-msgs
   ros-tf2-msgs ros-std-srvs python3-std-msgs python3-sensor-msgs python3-geometry-msgs
