@@ -12,7 +12,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use mlmap_core::{Scan, Transform};
-use rosbag::{ChunkRecord, MessageRecord, RosBag};
+use rosbag::{ChunkRecord, IndexRecord, MessageRecord, RosBag};
 
 use crate::error::DatasetError;
 use crate::pointcloud2::{decode, parse_ros, parse_ros_pose, PointCloud2, Pose};
@@ -76,30 +76,34 @@ impl RosBagSource {
         let path = path.as_ref().to_path_buf();
         let bad = |m: String| DatasetError::invalid(&path, m);
         let bag = RosBag::new(&path).map_err(|e| DatasetError::Io { path: path.clone(), source: e })?;
-        // Connections first (their ids), then the payloads of the two topics.
+        // Connections from the bag's index, then only the two topics' payloads.
         let mut connections: HashMap<u32, (String, String)> = HashMap::new();
-        let mut payloads: Vec<(u32, Vec<u8>)> = Vec::new();
-        for record in bag.chunk_records() {
-            let ChunkRecord::Chunk(chunk) = record.map_err(|e| bad(format!("bad chunk: {e}")))? else { continue };
-            for message in chunk.messages() {
-                match message.map_err(|e| bad(format!("bad message record: {e}")))? {
-                    MessageRecord::Connection(c) => {
-                        connections.insert(c.id, (c.topic.to_string(), c.tp.to_string()));
-                    }
-                    MessageRecord::MessageData(m) => payloads.push((m.conn_id, m.data.to_vec())),
-                }
+        for record in bag.index_records() {
+            if let IndexRecord::Connection(c) = record.map_err(|e| bad(format!("bad index record: {e}")))? {
+                connections.insert(c.id, (c.topic.to_string(), c.tp.to_string()));
             }
         }
         let topics: HashMap<String, String> = connections.values().cloned().collect();
         let cloud_topic = pick_topic(&path, &topics, &options.cloud_topic, CLOUD_TYPE)?;
         let pose_topic = pick_topic(&path, &topics, &options.pose_topic, POSE_TYPE)?;
         let (mut clouds, mut poses) = (Vec::new(), Vec::new());
-        for (conn, data) in payloads {
-            let Some((topic, _)) = connections.get(&conn) else { continue };
-            if *topic == cloud_topic {
-                clouds.push(parse_ros(&data).map_err(|e| bad(format!("cloud {} on {topic}: {e}", clouds.len())))?);
-            } else if *topic == pose_topic {
-                poses.push(parse_ros_pose(&data).map_err(|e| bad(format!("pose {} on {topic}: {e}", poses.len())))?);
+        for record in bag.chunk_records() {
+            let ChunkRecord::Chunk(chunk) = record.map_err(|e| bad(format!("bad chunk: {e}")))? else { continue };
+            for message in chunk.messages() {
+                let MessageRecord::MessageData(m) = message.map_err(|e| bad(format!("bad message record: {e}")))?
+                else {
+                    continue;
+                };
+                let Some((topic, _)) = connections.get(&m.conn_id) else { continue };
+                if *topic == cloud_topic {
+                    let cloud =
+                        parse_ros(m.data).map_err(|e| bad(format!("cloud {} on {topic}: {e}", clouds.len())))?;
+                    clouds.push(cloud);
+                } else if *topic == pose_topic {
+                    poses.push(
+                        parse_ros_pose(m.data).map_err(|e| bad(format!("pose {} on {topic}: {e}", poses.len())))?,
+                    );
+                }
             }
         }
         if let Some(n) = options.scan_num {
