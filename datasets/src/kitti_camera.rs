@@ -21,7 +21,7 @@ use mlmap_core::{Scan, Transform};
 
 use crate::error::DatasetError;
 use crate::rgbd::read_poses;
-use crate::source::ScanSource;
+use crate::source::{optical_point, ScanSource};
 use crate::tartanair::{decode_png, read_labels, read_traversability};
 
 /// The trajectory file of a KITTI camera sequence.
@@ -129,13 +129,7 @@ impl ScanSource for KittiCamera {
                 keep.push((p, metres));
             }
         }
-        let points = keep
-            .iter()
-            .map(|&(p, d)| {
-                let (u, v, z) = ((p % w) as f64, (p / w) as f64, d as f64);
-                [((u - o.cx) * z / o.fx) as f32, ((v - o.cy) * z / o.fy) as f32, d]
-            })
-            .collect();
+        let points = keep.iter().map(|&(p, d)| optical_point(p % w, p / w, d, o.fx, o.fy, o.cx, o.cy)).collect();
         let mut scan = Scan::in_sensor_frame(points, pose);
         scan.labels = labels.map(|l| keep.iter().map(|&(p, _)| l[p]).collect());
         scan.traversability = traversability.map(|t| keep.iter().map(|&(p, _)| t[p]).collect());

@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 use mlmap_core::{Scan, Transform};
 
 use crate::error::{parse_exact_numbers, read_text, DatasetError};
-use crate::source::{CameraSource, RgbdFrame, ScanSource};
+use crate::source::{optical_point, CameraSource, RgbdFrame, ScanSource};
 use crate::tartanair::npy::{npy_bytes, read_npy_f32};
 use crate::tartanair::{check_size, decode_png, read_labels, read_traversability};
 
@@ -150,11 +150,7 @@ impl Rgbd {
         let o = &self.options;
         let points = pixels
             .iter()
-            .map(|&p| {
-                let (u, v, d) = ((p % frame.width) as f64, (p / frame.width) as f64, frame.depth[p]);
-                let z = d as f64;
-                [((u - o.cx) * z / o.fx) as f32, ((v - o.cy) * z / o.fy) as f32, d]
-            })
+            .map(|&p| optical_point(p % frame.width, p / frame.width, frame.depth[p], o.fx, o.fy, o.cx, o.cy))
             .collect();
         let mut scan = Scan::in_sensor_frame(points, frame.camera_to_world);
         scan.labels = frame.labels.map(|l| pixels.iter().map(|&p| l[p]).collect());
@@ -229,12 +225,17 @@ fn unlabel(l: u32) -> u32 {
 /// scan's points, and of `mlmap-frontend`'s back-projection of the same depth
 /// image with the deeper pixels zeroed.
 pub fn valid_pixels(frame: &RgbdFrame, max_depth: f32, stride: usize) -> Vec<usize> {
+    valid_depth_pixels(&frame.depth, frame.width, frame.height, max_depth, stride)
+}
+
+/// [`valid_pixels`] of a bare `width × height` depth image.
+pub fn valid_depth_pixels(depth: &[f32], width: usize, height: usize, max_depth: f32, stride: usize) -> Vec<usize> {
     let mut pixels = Vec::new();
-    for v in (0..frame.height).step_by(stride.max(1)) {
-        for u in (0..frame.width).step_by(stride.max(1)) {
-            let d = frame.depth[v * frame.width + u];
+    for v in (0..height).step_by(stride.max(1)) {
+        for u in (0..width).step_by(stride.max(1)) {
+            let d = depth[v * width + u];
             if d > 0.0 && d <= max_depth {
-                pixels.push(v * frame.width + u);
+                pixels.push(v * width + u);
             }
         }
     }

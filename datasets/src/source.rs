@@ -54,6 +54,13 @@ pub struct RgbdFrame {
     pub image_path: PathBuf,
 }
 
+/// Pixel `(u, v)` at depth `d` (along the optical axis) as a point in the optical
+/// frame (x right, y down, z forward) of a pinhole camera: `((u − cx)·d/fx, (v − cy)·d/fy, d)`.
+pub fn optical_point(u: usize, v: usize, d: f32, fx: f64, fy: f64, cx: f64, cy: f64) -> [f32; 3] {
+    let z = d as f64;
+    [((u as f64 - cx) * z / fx) as f32, ((v as f64 - cy) * z / fy) as f32, d]
+}
+
 /// A [`ScanSource`] whose scans come from RGB-D frames: a front end can read
 /// the frames, label them itself (e.g. with a segmentation network) and
 /// back-project them with the same pixel rule as the reader's own scans.

@@ -26,7 +26,8 @@ use std::path::{Path, PathBuf};
 use mlmap_core::{Scan, Transform};
 
 use crate::error::{parse_exact_numbers, read_text, DatasetError};
-use crate::source::{CameraSource, RgbdFrame, ScanSource};
+use crate::rgbd::valid_depth_pixels;
+use crate::source::{optical_point, CameraSource, RgbdFrame, ScanSource};
 use npy::{read_npy_f32, read_npy_u32};
 
 /// Per-pixel labels and traversability of one frame, where configured.
@@ -158,18 +159,9 @@ impl TartanAir {
         let (width, height, depth) = self.depth(i)?;
         let (labels, traversability) = self.channels(i, width, height)?;
         let o = &self.options;
-        let mut points = Vec::new();
-        let mut pixels = Vec::new();
-        for v in (0..height).step_by(o.stride) {
-            for u in (0..width).step_by(o.stride) {
-                let d = depth[v * width + u];
-                if d > 0.0 && d <= o.max_depth {
-                    let z = d as f64;
-                    points.push([((u as f64 - o.cx) * z / o.fx) as f32, ((v as f64 - o.cy) * z / o.fy) as f32, d]);
-                    pixels.push(v * width + u);
-                }
-            }
-        }
+        let pixels = valid_depth_pixels(&depth, width, height, o.max_depth, o.stride);
+        let points: Vec<[f32; 3]> =
+            pixels.iter().map(|&p| optical_point(p % width, p / width, depth[p], o.fx, o.fy, o.cx, o.cy)).collect();
         let mut scan = Scan::in_sensor_frame(points, camera_to_world);
         scan.labels = labels.map(|l| pixels.iter().map(|&p| l[p]).collect());
         scan.traversability = traversability.map(|t| pixels.iter().map(|&p| t[p]).collect());
