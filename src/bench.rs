@@ -3,7 +3,7 @@
 use std::time::Instant;
 
 use anyhow::Result;
-use mlmap_core::Map;
+use mlmap_core::{prepare, Map};
 use mlmap_datasets::ScanSource;
 use serde::Serialize;
 
@@ -21,10 +21,18 @@ pub struct BenchResult {
     pub layers: Vec<String>,
     /// Wall time of `Map::insert` per scan (preparation included, file reading excluded), ms.
     pub per_scan_ms: Timing,
+    /// The same time split into preparation and each layer's update, in update order.
+    pub stages_ms: Vec<Stage>,
     pub peak_rss_mb: f64,
     pub blocks: usize,
     pub cells: usize,
     pub bytes_per_cell: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Stage {
+    pub name: String,
+    pub ms: Timing,
 }
 
 /// Peak resident set size of this process (VmHWM), in MB.
@@ -52,11 +60,20 @@ pub fn timing(ms: &[f64]) -> Timing {
 /// Maps every scan, reading each just before its insertion (one scan in memory at a time).
 pub fn bench(map: &mut Map, source: &dyn ScanSource, on_scan: impl Fn(usize)) -> Result<BenchResult> {
     let mut ms = Vec::with_capacity(source.len());
+    let mut stages: Vec<(String, Vec<f64>)> = vec![("prepare".into(), Vec::new())];
+    stages.extend(map.layer_names().into_iter().map(|n| (n, Vec::new())));
     for i in 0..source.len() {
         let scan = source.scan(i)?;
         let t = Instant::now();
-        map.insert(&scan)?;
+        // `Map::insert`'s two steps, timed apart.
+        let prepared = prepare(&scan, map.scans(), &map.params().prepare, map.geometry())?;
+        let prepare_ms = t.elapsed().as_secs_f64() * 1e3;
+        let report = map.insert_prepared(&prepared)?;
         ms.push(t.elapsed().as_secs_f64() * 1e3);
+        stages[0].1.push(prepare_ms);
+        for (stage, layer) in stages[1..].iter_mut().zip(&report.layers) {
+            stage.1.push(layer.ms);
+        }
         drop(scan);
         on_scan(i);
     }
@@ -66,6 +83,7 @@ pub fn bench(map: &mut Map, source: &dyn ScanSource, on_scan: impl Fn(usize)) ->
         threads: rayon::current_num_threads(),
         layers: map.layer_names(),
         per_scan_ms: timing(&ms),
+        stages_ms: stages.into_iter().map(|(name, v)| Stage { name, ms: timing(&v) }).collect(),
         peak_rss_mb: peak_rss_mb(),
         blocks: s.blocks,
         cells: s.cells,

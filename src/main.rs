@@ -342,9 +342,11 @@ fn run(cli: &Cli) -> Result<()> {
             bar.finish_and_clear();
             let v = serde_json::to_value(&r)?;
             print(cli.json, &v, || {
+                let stages: Vec<String> =
+                    r.stages_ms.iter().map(|s| format!("{} {:.2}", s.name, s.ms.median)).collect();
                 format!(
-                    "{} scans, {} threads, layers {:?}\nper scan: median {:.2} ms  min {:.2}  max {:.2}\npeak RSS {:.1} MB, {} blocks, {} cells, {:.1} bytes/cell\n",
-                    r.scans, r.threads, r.layers, r.per_scan_ms.median, r.per_scan_ms.min, r.per_scan_ms.max, r.peak_rss_mb, r.blocks, r.cells, r.bytes_per_cell
+                    "{} scans, {} threads, layers {:?}\nper scan: median {:.2} ms  min {:.2}  max {:.2}\nstage medians (ms): {}\npeak RSS {:.1} MB, {} blocks, {} cells, {:.1} bytes/cell\n",
+                    r.scans, r.threads, r.layers, r.per_scan_ms.median, r.per_scan_ms.min, r.per_scan_ms.max, stages.join(", "), r.peak_rss_mb, r.blocks, r.cells, r.bytes_per_cell
                 )
             });
         }

@@ -145,21 +145,25 @@ impl Reach<'_> {
     }
 }
 
+/// A training point's evidence: `(channel, value)` terms; every cell the
+/// point reaches gets `stats[channel] += k·value` for each term.
+pub type Evidence<const T: usize> = [(usize, f32); T];
+
 /// Accumulates kernel-weighted evidence of `positions` into `grid`.
 ///
-/// `accumulate(cell_stats, point_index, k)` is called for every point and
-/// candidate cell, in increasing point order per cell; `k` is 0 outside the
-/// support (so payloads must be finite: adding `0·y` is then exact).
-pub fn integrate<F>(
+/// `evidence(point_index)` gives the point's terms; cells see their points in
+/// increasing index order. `k` is 0 for candidate cells outside the support,
+/// so values must be finite: adding `0·value` is then exact.
+pub fn integrate<const T: usize, E>(
     grid: &mut LayerGrid,
     geometry: &Geometry,
     table: &KernelTable,
     support: Support,
     positions: &[[f32; 3]],
-    accumulate: F,
+    evidence: E,
 ) -> IntegrateReport
 where
-    F: Fn(&mut [f32], usize, f32) + Sync,
+    E: Fn(usize) -> Evidence<T> + Sync,
 {
     if positions.is_empty() {
         return IntegrateReport::default();
@@ -231,78 +235,91 @@ where
     work.into_par_iter().with_min_len(8).for_each(|(g, data)| {
         let s = group_slots[g] as usize;
         let points = &order[start[s] as usize..start[s + 1] as usize];
-        fold_block(&reach, coords[g], channels, data, points, positions, &reach_ranges, &accumulate);
+        let fold = Fold { reach: &reach, block: coords[g], channels, positions, reach_ranges: &reach_ranges };
+        match table.direct() {
+            Some(kernel) => fold.run(data, points, &evidence, |d2| kernel.weight_la3dm_sq(d2)),
+            None => fold.run(data, points, &evidence, |d2| table.interpolate(d2)),
+        }
     });
 
     IntegrateReport { pairs: pairs.len(), blocks_touched: group_slots.len(), blocks_created: grid.len() - before }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn fold_block<F>(
-    reach: &Reach,
+/// One block's share of an integration.
+struct Fold<'a> {
+    reach: &'a Reach<'a>,
     block: BlockCoord,
     channels: usize,
-    data: &mut [f32],
-    points: &[u32],
-    positions: &[[f32; 3]],
-    reach_ranges: &[[(i32, i32); 3]],
-    accumulate: &F,
-) where
-    F: Fn(&mut [f32], usize, f32),
-{
-    let geometry = reach.geometry;
-    let table = reach.table;
-    let n = geometry.cells_per_axis();
-    let nu = n as usize;
-    let first = geometry.first_cell(block);
-    let mut centres = [[0f32; MAX_N]; 3];
-    for a in 0..3 {
-        for l in 0..nu {
-            centres[a][l] = geometry.center_f32(first[a] + l as i32);
-        }
-    }
-    let ell_sq = table.support_sq();
-    // Squared offsets from the point to the block's cell centres, per axis.
-    let mut sq = [[0f32; MAX_N]; 3];
-    for &i in points {
-        let i = i as usize;
-        let p = positions[i];
-        let mut range = [(0usize, 0usize); 3];
-        let mut empty = false;
+    positions: &'a [[f32; 3]],
+    reach_ranges: &'a [[(i32, i32); 3]],
+}
+
+impl Fold<'_> {
+    /// Folds `points` into the block's `data`; `weight(d²)` is the kernel,
+    /// chosen once per block rather than per cell.
+    fn run<const T: usize>(
+        &self,
+        data: &mut [f32],
+        points: &[u32],
+        evidence: &impl Fn(usize) -> Evidence<T>,
+        weight: impl Fn(f32) -> f32,
+    ) {
+        let geometry = self.reach.geometry;
+        let n = geometry.cells_per_axis();
+        let nu = n as usize;
+        let first = geometry.first_cell(self.block);
+        let mut centres = [[0f32; MAX_N]; 3];
         for a in 0..3 {
-            let (lo, hi) = reach_ranges[i][a];
-            let (lo, hi) = ((lo - first[a]).max(0), (hi - first[a]).min(n - 1));
-            empty |= lo > hi;
-            if !empty {
-                for l in lo as usize..=hi as usize {
-                    let d = centres[a][l] - p[a];
-                    sq[a][l] = d * d;
-                }
+            for l in 0..nu {
+                centres[a][l] = geometry.center_f32(first[a] + l as i32);
             }
-            range[a] = (lo.max(0) as usize, hi.max(0) as usize);
         }
-        if empty {
-            continue;
-        }
-        let [(xl, xh), (yl, yh), (zl, zh)] = range;
-        for lz in zl..=zh {
-            let z2 = sq[2][lz];
-            if z2 >= ell_sq {
+        let ell_sq = self.reach.table.support_sq();
+        // Squared offsets from the point to the block's cell centres, per axis.
+        let mut sq = [[0f32; MAX_N]; 3];
+        for &i in points {
+            let i = i as usize;
+            let p = self.positions[i];
+            let mut range = [(0usize, 0usize); 3];
+            let mut empty = false;
+            for a in 0..3 {
+                let (lo, hi) = self.reach_ranges[i][a];
+                let (lo, hi) = ((lo - first[a]).max(0), (hi - first[a]).min(n - 1));
+                empty |= lo > hi;
+                if !empty {
+                    for l in lo as usize..=hi as usize {
+                        let d = centres[a][l] - p[a];
+                        sq[a][l] = d * d;
+                    }
+                }
+                range[a] = (lo.max(0) as usize, hi.max(0) as usize);
+            }
+            if empty {
                 continue;
             }
-            for ly in yl..=yh {
-                // The association of `dist_sq`: (dz² + dy²) + dx². Rows beyond the
-                // support are skipped; inside a row no test: `weight` is 0 outside
-                // the support and adding 0 is exact.
-                let zy = z2 + sq[1][ly];
-                if zy >= ell_sq {
+            let terms = evidence(i);
+            let [(xl, xh), (yl, yh), (zl, zh)] = range;
+            for lz in zl..=zh {
+                let z2 = sq[2][lz];
+                if z2 >= ell_sq {
                     continue;
                 }
-                let row = ly * nu + lz * nu * nu;
-                for lx in xl..=xh {
-                    let k = table.weight(zy + sq[0][lx]);
-                    let cell = row + lx;
-                    accumulate(&mut data[cell * channels..(cell + 1) * channels], i, k);
+                for ly in yl..=yh {
+                    // The association of `dist_sq`: (dz² + dy²) + dx². Rows beyond the
+                    // support are skipped; inside a row no test: `weight` is 0 outside
+                    // the support and adding 0 is exact.
+                    let zy = z2 + sq[1][ly];
+                    if zy >= ell_sq {
+                        continue;
+                    }
+                    let row = ly * nu + lz * nu * nu;
+                    for lx in xl..=xh {
+                        let k = weight(zy + sq[0][lx]);
+                        let stats = &mut data[(row + lx) * self.channels..][..self.channels];
+                        for (channel, value) in terms {
+                            stats[channel] += k * value;
+                        }
+                    }
                 }
             }
         }

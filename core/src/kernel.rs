@@ -46,6 +46,15 @@ impl SparseKernel {
         let k = self.sf2 as f32 * ((2.0 + t.cos()) * (1.0 - r) / 3.0 + t.sin() / (2.0 * PI));
         k.max(0.0)
     }
+
+    /// [`SparseKernel::value_la3dm`] at squared distance `d2`, zero outside the support.
+    #[inline]
+    pub fn weight_la3dm_sq(&self, d2: f32) -> f32 {
+        if !(d2 < (self.ell * self.ell) as f32) {
+            return 0.0;
+        }
+        self.value_la3dm(d2.sqrt())
+    }
 }
 
 /// Which evaluation of the kernel a table reproduces.
@@ -103,13 +112,11 @@ impl KernelTable {
     /// `k` at squared distance `d2`; zero outside the support.
     #[inline]
     pub fn at_sq(&self, d2: f32) -> f32 {
-        if !(d2 < self.ell_sq) {
-            return 0.0;
+        match &self.direct {
+            Some(k) => k.weight_la3dm_sq(d2),
+            None if d2 < self.ell_sq => self.interpolate(d2),
+            None => 0.0,
         }
-        if let Some(k) = &self.direct {
-            return k.value_la3dm(d2.sqrt());
-        }
-        self.interpolate(d2)
     }
 
     /// `k` at squared distance `d2`, without a data-dependent branch in the
@@ -118,19 +125,27 @@ impl KernelTable {
     #[inline(always)]
     pub fn weight(&self, d2: f32) -> f32 {
         match &self.direct {
-            Some(_) => self.at_sq(d2),
+            Some(k) => k.weight_la3dm_sq(d2),
             None => self.interpolate(d2),
         }
     }
 
+    /// The la3dm kernel, when this table reproduces it (evaluated directly, not interpolated).
+    pub fn direct(&self) -> Option<&SparseKernel> {
+        self.direct.as_ref()
+    }
+
+    /// The tabulated kernel at `d2 ≥ 0`, without a data-dependent branch:
+    /// beyond the support the clamped index reads the trailing zeros.
     #[inline(always)]
-    fn interpolate(&self, d2: f32) -> f32 {
-        let x = (d2 * self.scale).min(TABLE_INTERVALS as f32 + 1.0);
-        // Through i32: float ↔ u64 conversions take a dozen instructions on x86-64.
-        let i = x as i32;
+    pub fn interpolate(&self, d2: f32) -> f32 {
+        // `min` also maps NaN to the clamp, so `x` is in [0, TABLE_INTERVALS + 1].
+        let x = (d2 * self.scale).min(TABLE_INTERVALS as f32 + 1.0).max(0.0);
+        // SAFETY: `x` is finite and in [0, TABLE_INTERVALS + 1] (see above), so it fits an i32;
+        // this skips the saturation fix-ups of `as`, a third of this function's instructions.
+        let i = unsafe { x.to_int_unchecked::<i32>() };
         let f = x - i as f32;
-        let i = i.max(0) as usize;
-        let (a, b) = (self.values[i], self.values[i + 1]);
+        let [a, b] = self.values[i as usize..][..2] else { unreachable!("two trailing zeros") };
         a + f * (b - a)
     }
 }

@@ -39,7 +39,17 @@ pub struct InsertReport {
     pub hits: usize,
     pub free_samples: usize,
     pub dropped_non_finite: usize,
-    pub layers: Vec<(String, usize)>,
+    pub layers: Vec<LayerReport>,
+}
+
+/// What one layer did with a scan.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct LayerReport {
+    pub name: String,
+    /// (block, point) pairs folded.
+    pub pairs: usize,
+    /// Wall time of the layer's update.
+    pub ms: f64,
 }
 
 /// Per-layer statistics of the map.
@@ -227,8 +237,10 @@ impl Map {
                 seed: self.params.seed,
                 inputs,
             };
+            let start = std::time::Instant::now();
             let r: IntegrateReport = layer.update(&ctx, &mut rest[0])?;
-            report.layers.push((layer.name().to_string(), r.pairs));
+            let ms = start.elapsed().as_secs_f64() * 1e3;
+            report.layers.push(LayerReport { name: layer.name().to_string(), pairs: r.pairs, ms });
         }
         self.scans += 1;
         Ok(report)

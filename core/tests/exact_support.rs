@@ -48,10 +48,7 @@ fn sparse(
     w: &[f32],
 ) -> (LayerGrid, BTreeMap<(BlockKey, usize), [f32; 2]>) {
     let mut grid = LayerGrid::new(2, g.cells_per_block());
-    integrate(&mut grid, g, t, Support::Exact, pts, |s, i, k| {
-        s[0] += k;
-        s[1] += k * w[i];
-    });
+    integrate(&mut grid, g, t, Support::Exact, pts, |i| [(0, 1.0), (1, w[i])]);
     let mut out = BTreeMap::new();
     for (key, data) in grid.iter() {
         for (i, c) in data.chunks_exact(2).enumerate() {

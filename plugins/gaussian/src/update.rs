@@ -11,8 +11,5 @@ pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid, field: &str) -> Integrate
         Compat::Exact => Support::Exact,
         Compat::La3dm => Support::La3dm,
     };
-    integrate(grid, ctx.geometry, ctx.kernel, support, &positions, |stats, i, k| {
-        stats[0] += k;
-        stats[1] += k * f[i];
-    })
+    integrate(grid, ctx.geometry, ctx.kernel, support, &positions, |i| [(0, 1.0), (1, f[i])])
 }

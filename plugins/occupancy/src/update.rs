@@ -11,7 +11,5 @@ pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid) -> IntegrateReport {
         Compat::Exact => Support::Exact,
         Compat::La3dm => Support::La3dm,
     };
-    integrate(grid, ctx.geometry, ctx.kernel, support, &positions, |stats, i, k| {
-        stats[usize::from(i >= hits)] += k;
-    })
+    integrate(grid, ctx.geometry, ctx.kernel, support, &positions, |i| [(usize::from(i >= hits), 1.0)])
 }

@@ -23,10 +23,13 @@ pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid, num_class: usize) -> Inte
         Compat::La3dm => Support::La3dm,
     };
     // Classes ≥ num_class only pass `check` in la3dm mode, where the original ignores them.
-    integrate(grid, ctx.geometry, ctx.kernel, support, &positions, |stats, i, k| {
+    integrate(grid, ctx.geometry, ctx.kernel, support, &positions, |i| {
         let c = classes[i] as usize;
+        // A zero term still allocates the point's blocks, as the original does.
         if c < num_class {
-            stats[c] += k;
+            [(c, 1.0)]
+        } else {
+            [(0, 0.0)]
         }
     })
 }

@@ -57,10 +57,7 @@ fn fold_measurements(
     y: &[f32],
     n: &[f32],
 ) -> IntegrateReport {
-    integrate(grid, ctx.geometry, ctx.kernel, support, positions, |stats, i, k| {
-        stats[0] += k * y[i];
-        stats[1] += k * (n[i] - y[i]);
-    })
+    integrate(grid, ctx.geometry, ctx.kernel, support, positions, |i| [(0, y[i]), (1, n[i] - y[i])])
 }
 
 pub fn fold_exact(
