@@ -19,6 +19,7 @@
 //! }
 //! println!("{:?}", map.value_at([1.45, 1.45, 0.25]).unwrap());
 //! ```
+pub mod allocator;
 pub mod bench;
 pub mod config;
 pub mod dataset;

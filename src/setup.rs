@@ -27,6 +27,7 @@ pub fn map_params(cfg: &RawConfig) -> Result<MapParams> {
 
 /// An empty map with the configured layers.
 pub fn new_map(cfg: &RawConfig) -> Result<Map> {
+    crate::allocator::keep_freed_buffers();
     let params = map_params(cfg)?;
     let layers = layers::from_config(cfg, params.compat())?;
     Ok(Map::new(params, layers)?)
@@ -44,6 +45,7 @@ pub fn load_map_from_bytes(bytes: &[u8]) -> Result<Map> {
 }
 
 fn map_from_bytes(bytes: &[u8], path: &Path) -> Result<Map> {
+    crate::allocator::keep_freed_buffers();
     let file = mlmap_core::file::from_bytes(bytes, path)?;
     let compat = file.header.params.compat();
     let layers = file.header.layers.iter().map(|h| layers::from_header(h, compat)).collect::<Result<Vec<_>, _>>()?;

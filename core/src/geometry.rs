@@ -85,6 +85,13 @@ impl Geometry {
         1 << (self.block_depth - 1)
     }
 
+    /// The block along one axis that holds cell `m`: `floor((m + n/2) / n)`, as a
+    /// shift (`n` is a power of two; an integer division costs tens of cycles).
+    #[inline]
+    pub fn block_of_cell_axis(&self, m: i32) -> i32 {
+        (m + self.cells_per_axis() / 2) >> (self.block_depth - 1)
+    }
+
     /// Cells per block, `n³`.
     pub fn cells_per_block(&self) -> usize {
         let n = self.cells_per_axis() as usize;
@@ -137,12 +144,11 @@ impl Geometry {
     #[inline]
     pub fn locate(&self, c: CellIndex) -> (BlockCoord, usize) {
         let n = self.cells_per_axis();
-        let h = n / 2;
         let mut b = [0i32; 3];
         let mut l = [0usize; 3];
         for a in 0..3 {
-            b[a] = (c.0[a] + h).div_euclid(n);
-            l[a] = (c.0[a] + h).rem_euclid(n) as usize;
+            b[a] = self.block_of_cell_axis(c.0[a]);
+            l[a] = ((c.0[a] + n / 2) & (n - 1)) as usize;
         }
         let n = n as usize;
         (BlockCoord(b), l[0] + l[1] * n + l[2] * n * n)

@@ -1,25 +1,75 @@
 //! Block storage of one layer: a hash map of blocks, each a dense array of
 //! `cells_per_block × channels` sufficient statistics (no per-cell allocation).
+//!
+//! Blocks live in large zeroed arenas, advised to use huge pages where the OS
+//! has them: a map grows by a few page faults per arena instead of one per
+//! 4 KiB, and the fold's scattered block accesses miss the TLB less.
 
+use memmap2::MmapMut;
 use rustc_hash::FxHashMap;
 
 use crate::geometry::BlockKey;
 
+/// Arena size: a multiple of the 2 MiB huge page, so the whole arena can use them.
+const ARENA_BYTES: usize = 4 << 20;
+const HUGE_PAGE: usize = 2 << 20;
+
+/// One zeroed anonymous mapping holding `blocks_per_arena` blocks.
+struct Arena(MmapMut);
+
+impl Arena {
+    fn new(bytes: usize) -> Self {
+        let map = MmapMut::map_anon(bytes).unwrap_or_else(|e| panic!("cannot map {bytes} bytes for map blocks: {e}"));
+        #[cfg(target_os = "linux")]
+        {
+            // Only a hint: without transparent huge pages the arena uses ordinary pages.
+            let _ = map.advise(memmap2::Advice::HugePage);
+        }
+        Arena(map)
+    }
+
+    fn floats(&self) -> &[f32] {
+        bytemuck::cast_slice(&self.0)
+    }
+
+    fn floats_mut(&mut self) -> &mut [f32] {
+        bytemuck::cast_slice_mut(&mut self.0)
+    }
+}
+
 /// The statistics of one layer over all its blocks.
 ///
 /// Cell `i` of a block occupies `data[i·channels .. (i+1)·channels]`.
-#[derive(Clone, Debug)]
 pub struct LayerGrid {
     channels: usize,
     cells_per_block: usize,
     index: FxHashMap<BlockKey, u32>,
     keys: Vec<BlockKey>,
-    data: Vec<Box<[f32]>>,
+    arenas: Vec<Arena>,
+    blocks_per_arena: usize,
+}
+
+impl std::fmt::Debug for LayerGrid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LayerGrid")
+            .field("channels", &self.channels)
+            .field("cells_per_block", &self.cells_per_block)
+            .field("blocks", &self.keys.len())
+            .finish()
+    }
 }
 
 impl LayerGrid {
     pub fn new(channels: usize, cells_per_block: usize) -> Self {
-        LayerGrid { channels, cells_per_block, index: FxHashMap::default(), keys: Vec::new(), data: Vec::new() }
+        let block_bytes = (channels * cells_per_block * 4).max(4);
+        LayerGrid {
+            channels,
+            cells_per_block,
+            index: FxHashMap::default(),
+            keys: Vec::new(),
+            arenas: Vec::new(),
+            blocks_per_arena: (ARENA_BYTES / block_bytes).max(1),
+        }
     }
 
     pub fn channels(&self) -> usize {
@@ -28,6 +78,14 @@ impl LayerGrid {
 
     pub fn cells_per_block(&self) -> usize {
         self.cells_per_block
+    }
+
+    fn block_len(&self) -> usize {
+        self.cells_per_block * self.channels
+    }
+
+    fn arena_bytes(&self) -> usize {
+        (self.blocks_per_arena * self.block_len() * 4).next_multiple_of(HUGE_PAGE)
     }
 
     /// Number of allocated blocks.
@@ -48,9 +106,15 @@ impl LayerGrid {
         self.index.get(&key).copied()
     }
 
+    fn slot_data(&self, slot: u32) -> &[f32] {
+        let (arena, i) = (slot as usize / self.blocks_per_arena, slot as usize % self.blocks_per_arena);
+        let n = self.block_len();
+        &self.arenas[arena].floats()[i * n..(i + 1) * n]
+    }
+
     /// A block's statistics.
     pub fn block(&self, key: BlockKey) -> Option<&[f32]> {
-        self.index.get(&key).map(|&s| &*self.data[s as usize])
+        self.index.get(&key).map(|&s| self.slot_data(s))
     }
 
     /// One cell's statistics.
@@ -65,9 +129,11 @@ impl LayerGrid {
             return s;
         }
         let s = self.keys.len() as u32;
+        if self.keys.len() == self.arenas.len() * self.blocks_per_arena {
+            self.arenas.push(Arena::new(self.arena_bytes()));
+        }
         self.index.insert(key, s);
         self.keys.push(key);
-        self.data.push(vec![0.0; self.cells_per_block * self.channels].into_boxed_slice());
         s
     }
 
@@ -76,18 +142,22 @@ impl LayerGrid {
     }
 
     pub fn slot_data_mut(&mut self, slot: u32) -> &mut [f32] {
-        &mut self.data[slot as usize]
+        let (arena, i) = (slot as usize / self.blocks_per_arena, slot as usize % self.blocks_per_arena);
+        let n = self.block_len();
+        &mut self.arenas[arena].floats_mut()[i * n..(i + 1) * n]
     }
 
     /// Mutable views of the given slots, which must be strictly increasing.
     pub fn slots_mut(&mut self, slots: &[u32]) -> Vec<&mut [f32]> {
         debug_assert!(slots.windows(2).all(|w| w[0] < w[1]));
+        let (n, per_arena, len) = (self.block_len(), self.blocks_per_arena, self.keys.len());
+        let blocks = self.arenas.iter_mut().flat_map(|a| a.floats_mut().chunks_exact_mut(n).take(per_arena)).take(len);
         let mut wanted = slots.iter().peekable();
         let mut out = Vec::with_capacity(slots.len());
-        for (i, d) in self.data.iter_mut().enumerate() {
+        for (i, d) in blocks.enumerate() {
             match wanted.peek() {
                 Some(&&s) if s as usize == i => {
-                    out.push(&mut **d);
+                    out.push(d);
                     wanted.next();
                 }
                 Some(_) => {}
@@ -99,7 +169,7 @@ impl LayerGrid {
 
     /// Blocks in insertion order.
     pub fn iter(&self) -> impl Iterator<Item = (BlockKey, &[f32])> {
-        self.keys.iter().copied().zip(self.data.iter().map(|d| &**d))
+        self.keys.iter().enumerate().map(|(s, &k)| (k, self.slot_data(s as u32)))
     }
 
     /// Block keys in ascending order (the canonical order of map files).
@@ -116,17 +186,29 @@ impl LayerGrid {
         for key in other.sorted_keys() {
             let src = other.block(key).expect("key listed by the grid");
             let slot = self.slot_or_insert(key);
-            for (d, s) in self.data[slot as usize].iter_mut().zip(src) {
+            for (d, s) in self.slot_data_mut(slot).iter_mut().zip(src) {
                 *d += *s;
             }
         }
     }
 
-    /// Heap bytes held by the statistics and the index.
+    /// Bytes held by the allocated blocks' statistics and the index. The last
+    /// arena's unused tail (under 4 MiB per layer) is not counted: it is only
+    /// reserved address space until blocks are placed there.
     pub fn memory_bytes(&self) -> usize {
-        let per_block = self.cells_per_block * self.channels * 4 + std::mem::size_of::<Box<[f32]>>();
         let index = self.index.capacity() * (std::mem::size_of::<(BlockKey, u32)>() + 1);
-        self.keys.capacity() * 8 + self.data.len() * per_block + index
+        self.keys.capacity() * 8 + self.keys.len() * self.block_len() * 4 + index
+    }
+}
+
+impl Clone for LayerGrid {
+    fn clone(&self) -> Self {
+        let mut copy = LayerGrid::new(self.channels, self.cells_per_block);
+        for (key, data) in self.iter() {
+            let slot = copy.slot_or_insert(key);
+            copy.slot_data_mut(slot).copy_from_slice(data);
+        }
+        copy
     }
 }
 

@@ -94,8 +94,7 @@ impl Reach<'_> {
         let mut near = [[0f32; MAX_BLOCKS_PER_AXIS]; 3];
         for a in 0..3 {
             let (cl, ch) = self.cell_range(p[a], self.radius_cells);
-            let bl = (cl + n / 2).div_euclid(n);
-            let bh = (ch + n / 2).div_euclid(n);
+            let (bl, bh) = (g.block_of_cell_axis(cl), g.block_of_cell_axis(ch));
             first[a] = bl;
             count[a] = (bh - bl + 1).clamp(0, MAX_BLOCKS_PER_AXIS as i32) as usize;
             for j in 0..count[a] {
@@ -171,15 +170,24 @@ where
     let inv_res = 1.0 / geometry.resolution();
     let reach = Reach { geometry, table, radius_cells: (table.support_sq() as f64).sqrt() * inv_res, inv_res };
 
-    // 1. (target block, point) pairs, in point order.
-    let pairs: Vec<(BlockKey, u32)> = positions
+    // 1. (slot of the target block, point) pairs, in point order, per chunk of
+    //    points. Blocks not yet allocated get MISSING and are noted with their key.
+    let before = grid.len();
+    let mut chunks: Vec<ChunkPairs> = positions
         .par_chunks(CHUNK)
         .enumerate()
         .map(|(c, chunk)| {
-            let mut out = Vec::with_capacity(chunk.len() * 8);
+            let mut out = ChunkPairs { pairs: Vec::with_capacity(chunk.len() * 8), missing: Vec::new() };
+            let mut cache = SlotCache::default();
             for (j, &p) in chunk.iter().enumerate() {
                 let i = (c * CHUNK + j) as u32;
-                let mut emit = |k| out.push((k, i));
+                let mut emit = |key| {
+                    let slot = cache.slot(grid, key);
+                    if slot == MISSING {
+                        out.missing.push((out.pairs.len(), key));
+                    }
+                    out.pairs.push((slot, i));
+                };
                 match support {
                     Support::Exact => reach.exact_targets(p, &mut emit),
                     Support::La3dm => reach.la3dm_targets(p, &mut emit),
@@ -187,42 +195,42 @@ where
             }
             out
         })
-        .collect::<Vec<_>>()
-        .concat();
+        .collect();
 
-    // 2. Slots; missing blocks are allocated in key order, so slots are deterministic.
-    let before = grid.len();
-    let mut slots: Vec<u32> = pairs.par_iter().map(|(k, _)| grid.slot(*k).unwrap_or(u32::MAX)).collect();
-    let mut missing: Vec<BlockKey> =
-        pairs.iter().zip(&slots).filter(|(_, &s)| s == u32::MAX).map(|((k, _), _)| *k).collect();
-    missing.par_sort_unstable();
-    missing.dedup();
+    // 2. Missing blocks are allocated in key order, so slots are deterministic.
+    let mut missing: Vec<BlockKey> = chunks.iter().flat_map(|c| c.missing.iter().map(|m| m.1)).collect();
     if !missing.is_empty() {
+        missing.par_sort_unstable();
+        missing.dedup();
         for k in &missing {
             grid.slot_or_insert(*k);
         }
         let g = &*grid;
-        slots.par_iter_mut().zip(&pairs).filter(|(s, _)| **s == u32::MAX).for_each(|(s, (k, _))| {
-            *s = g.slot(*k).expect("allocated above");
+        chunks.par_iter_mut().for_each(|c| {
+            for &(at, key) in &c.missing {
+                c.pairs[at].0 = g.slot(key).expect("allocated above");
+            }
         });
     }
+    let pair_count: usize = chunks.iter().map(|c| c.pairs.len()).sum();
 
     // 3. Counting sort by slot; stable, so each block sees its points in index order.
     let blocks = grid.len();
     let mut start = vec![0u32; blocks + 1];
-    for &s in &slots {
+    for &(s, _) in chunks.iter().flat_map(|c| &c.pairs) {
         start[s as usize + 1] += 1;
     }
     for i in 0..blocks {
         start[i + 1] += start[i];
     }
     let mut fill = start.clone();
-    let mut order = vec![0u32; pairs.len()];
-    for (&s, &(_, i)) in slots.iter().zip(&pairs) {
+    let mut order = vec![0u32; pair_count];
+    for &(s, i) in chunks.iter().flat_map(|c| &c.pairs) {
         order[fill[s as usize] as usize] = i;
         fill[s as usize] += 1;
     }
     drop(fill);
+    drop(chunks);
     let group_slots: Vec<u32> = (0..blocks as u32).filter(|&s| start[s as usize + 1] > start[s as usize]).collect();
 
     // 4. Fold each block on its own task; each point's lattice reach is computed once.
@@ -242,7 +250,45 @@ where
         }
     });
 
-    IntegrateReport { pairs: pairs.len(), blocks_touched: group_slots.len(), blocks_created: grid.len() - before }
+    IntegrateReport { pairs: pair_count, blocks_touched: group_slots.len(), blocks_created: grid.len() - before }
+}
+
+/// Slot of a block that is not allocated yet.
+const MISSING: u32 = u32::MAX;
+
+/// One chunk of points' (slot, point) pairs, and where a slot is [`MISSING`], with its key.
+struct ChunkPairs {
+    pairs: Vec<(u32, u32)>,
+    missing: Vec<(usize, BlockKey)>,
+}
+
+/// Slots of recently seen blocks: neighbouring points (the voxel order of a
+/// scan) reach mostly the same blocks, so most lookups skip the hash map.
+struct SlotCache {
+    entries: [(BlockKey, u32); SlotCache::SIZE],
+}
+
+impl Default for SlotCache {
+    fn default() -> Self {
+        SlotCache { entries: [(BlockKey(u64::MAX), MISSING); SlotCache::SIZE] }
+    }
+}
+
+impl SlotCache {
+    const SIZE: usize = 64;
+
+    #[inline]
+    fn slot(&mut self, grid: &LayerGrid, key: BlockKey) -> u32 {
+        let e = &mut self.entries[(key.0.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 58) as usize];
+        if e.0 == key {
+            return e.1;
+        }
+        let slot = grid.slot(key).unwrap_or(MISSING);
+        if slot != MISSING {
+            *e = (key, slot);
+        }
+        slot
+    }
 }
 
 /// One block's share of an integration.

@@ -76,14 +76,16 @@ pub struct KernelTable {
     direct: Option<SparseKernel>,
     ell_sq: f32,
     scale: f32,
-    values: Vec<f32>,
+    /// `k` at the interval ends. Fixed length, so the clamped index of
+    /// `interpolate` needs no bounds check.
+    values: Box<[f32; TABLE_INTERVALS + 3]>,
 }
 
 impl KernelTable {
     pub fn new(kernel: &SparseKernel, form: KernelForm) -> Self {
         let ell_sq = kernel.ell * kernel.ell;
-        // Two trailing zeros: `weight` clamps its index there instead of branching.
-        let values = (0..=TABLE_INTERVALS + 2)
+        // Two trailing zeros: `interpolate` clamps its index there instead of branching.
+        let values: Vec<f32> = (0..=TABLE_INTERVALS + 2)
             .map(|i| {
                 if i > TABLE_INTERVALS {
                     return 0.0;
@@ -99,7 +101,7 @@ impl KernelTable {
             direct: (form == KernelForm::La3dm).then_some(*kernel),
             ell_sq: ell_sq as f32,
             scale: TABLE_INTERVALS as f32 / ell_sq as f32,
-            values,
+            values: values.into_boxed_slice().try_into().expect("one value per interval end"),
         }
     }
 
@@ -142,10 +144,10 @@ impl KernelTable {
         // `min` also maps NaN to the clamp, so `x` is in [0, TABLE_INTERVALS + 1].
         let x = (d2 * self.scale).min(TABLE_INTERVALS as f32 + 1.0).max(0.0);
         // SAFETY: `x` is finite and in [0, TABLE_INTERVALS + 1] (see above), so it fits an i32;
-        // this skips the saturation fix-ups of `as`, a third of this function's instructions.
+        // this skips the saturation fix-ups of `as`.
         let i = unsafe { x.to_int_unchecked::<i32>() };
         let f = x - i as f32;
-        let [a, b] = self.values[i as usize..][..2] else { unreachable!("two trailing zeros") };
+        let (a, b) = (self.values[i as usize], self.values[i as usize + 1]);
         a + f * (b - a)
     }
 }

@@ -139,7 +139,7 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
     let finite: Vec<bool> = world.par_iter().map(|p| p.iter().all(|v| v.is_finite())).collect();
     let keep: Vec<usize> =
         (0..n).into_par_iter().filter(|&i| finite[i] && (!range_first || within(&world[i]))).collect();
-    if let Some(&bad) = keep.iter().find(|&&i| !geometry.in_range(world[i])) {
+    if let Some(&bad) = keep.par_iter().find_first(|&&i| !geometry.in_range(world[i])) {
         let p = world[bad];
         return Err(MapError::BadScan {
             scan: sequence,
@@ -153,10 +153,10 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
         });
     }
     let dropped_non_finite = finite.iter().filter(|f| !**f).count();
-    let pick_f = |v: &Vec<f32>| keep.iter().map(|&i| v[i]).collect::<Vec<f32>>();
+    let pick_f = |v: &Vec<f32>| keep.par_iter().map(|&i| v[i]).collect::<Vec<f32>>();
     let raw = PointCloud {
-        positions: keep.iter().map(|&i| world[i]).collect(),
-        labels: scan.labels.as_ref().map(|l| keep.iter().map(|&i| l[i]).collect()),
+        positions: keep.par_iter().map(|&i| world[i]).collect(),
+        labels: scan.labels.as_ref().map(|l| keep.par_iter().map(|&i| l[i]).collect()),
         traversability: scan.traversability.as_ref().map(pick_f),
         fields: scan.fields.iter().map(|(k, v)| (k.clone(), pick_f(v))).collect(),
     };

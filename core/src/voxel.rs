@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use crate::error::{MapError, Result};
 use crate::geometry::floor_i64;
-use crate::radix::sort_pairs;
+use crate::radix::group_by_key;
 
 const VOXEL_LIMIT: i64 = 1 << 20;
 
@@ -37,15 +37,27 @@ pub struct Downsampled {
 }
 
 /// The voxel of a point; `None` beyond ±2^20 voxels (the dense key must fit 63 bits).
-fn voxel_coord(p: [f32; 3], leaf: f64) -> Option<[i64; 3]> {
-    let mut c = [0i64; 3];
+fn voxel_coord(p: [f32; 3], leaf: f64) -> Option<[i32; 3]> {
+    let mut c = [0i32; 3];
     for (a, v) in p.into_iter().enumerate() {
-        c[a] = floor_i64(v as f64 / leaf);
-        if c[a].abs() >= VOXEL_LIMIT {
+        let m = floor_i64(v as f64 / leaf);
+        if m.abs() >= VOXEL_LIMIT {
             return None;
         }
+        c[a] = m as i32;
     }
     Some(c)
+}
+
+/// Marks a point whose voxel is beyond the key range.
+const OUTSIDE: [i32; 3] = [i32::MIN; 3];
+
+fn min3(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
+    std::array::from_fn(|i| a[i].min(b[i]))
+}
+
+fn max3(a: [i32; 3], b: [i32; 3]) -> [i32; 3] {
+    std::array::from_fn(|i| a[i].max(b[i]))
 }
 
 /// Majority label of a voxel without allocating for the usual small voxels.
@@ -103,53 +115,25 @@ pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<Downsampled> {
     if leaf <= 0.0 {
         return Ok(Downsampled { cloud: cloud.clone(), voxel_of_point: (0..n as u32).collect() });
     }
-    let cells: Vec<[i64; 3]> = cloud
-        .positions
-        .par_iter()
-        .map(|&p| {
-            voxel_coord(p, leaf).ok_or_else(|| {
-                MapError::param(
-                    "ds_resolution",
-                    format!("point {p:?} is too far from the origin for voxels of {leaf} m"),
-                )
-            })
-        })
-        .collect::<Result<_>>()?;
+    let cells: Vec<[i32; 3]> = cloud.positions.par_iter().map(|&p| voxel_coord(p, leaf).unwrap_or(OUTSIDE)).collect();
+    if let Some(i) = cells.par_iter().position_first(|c| *c == OUTSIDE) {
+        let p = cloud.positions[i];
+        return Err(MapError::param(
+            "ds_resolution",
+            format!("point {i} at {p:?} is too far from the origin for voxels of {leaf} m"),
+        ));
+    }
     // Dense keys over the scan's voxel bounding box, in (x, y, z) order, then a linear-time sort.
     let (lo, hi) = cells
         .par_iter()
-        .fold(
-            || ([i64::MAX; 3], [i64::MIN; 3]),
-            |(mut lo, mut hi), c| {
-                for a in 0..3 {
-                    lo[a] = lo[a].min(c[a]);
-                    hi[a] = hi[a].max(c[a]);
-                }
-                (lo, hi)
-            },
-        )
-        .reduce(
-            || ([i64::MAX; 3], [i64::MIN; 3]),
-            |(l1, h1), (l2, h2)| (std::array::from_fn(|a| l1[a].min(l2[a])), std::array::from_fn(|a| h1[a].max(h2[a]))),
-        );
+        .fold(|| ([i32::MAX; 3], [i32::MIN; 3]), |(lo, hi), c| (min3(lo, *c), max3(hi, *c)))
+        .reduce(|| ([i32::MAX; 3], [i32::MIN; 3]), |(l1, h1), (l2, h2)| (min3(l1, l2), max3(h1, h2)));
     let (sy, sz) = ((hi[1] - lo[1] + 1) as u64, (hi[2] - lo[2] + 1) as u64);
-    let mut order: Vec<(u64, u32)> = cells
+    let keys: Vec<u64> = cells
         .par_iter()
-        .enumerate()
-        .map(|(i, c)| ((((c[0] - lo[0]) as u64 * sy) + (c[1] - lo[1]) as u64) * sz + (c[2] - lo[2]) as u64, i as u32))
+        .map(|c| (((c[0] - lo[0]) as u64 * sy) + (c[1] - lo[1]) as u64) * sz + (c[2] - lo[2]) as u64)
         .collect();
-    drop(cells);
-    sort_pairs(&mut order);
-
-    let mut starts: Vec<usize> = Vec::with_capacity(order.len() / 2 + 1);
-    for (i, w) in order.iter().enumerate() {
-        if i == 0 || w.0 != order[i - 1].0 {
-            starts.push(i);
-        }
-    }
-    starts.push(order.len());
-    let members: Vec<u32> = order.par_iter().map(|&(_, i)| i).collect();
-    drop(order);
+    let (members, starts) = group_by_key(&keys);
     let groups: Vec<&[u32]> = starts.windows(2).map(|w| &members[w[0]..w[1]]).collect();
 
     let positions = groups
