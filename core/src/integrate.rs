@@ -46,6 +46,10 @@ const CHUNK: usize = 2048;
 const RANGE_SLACK: f64 = 1e-4;
 /// Largest block edge in cells (block_depth ≤ 8).
 const MAX_N: usize = 128;
+/// Blocks of this edge (block_depth 3, the default) are folded a whole row at
+/// a time: a fixed trip count the compiler unrolls and vectorises; cells beyond
+/// the support get `k = 0`.
+const WHOLE_ROW: usize = 4;
 /// Most blocks a point's support may span per axis; [`check_support`] enforces it.
 pub const MAX_BLOCKS_PER_AXIS: usize = 32;
 
@@ -240,15 +244,23 @@ where
     let channels = grid.channels();
     let views = grid.slots_mut(&group_slots);
     let work: Vec<(usize, &mut [f32])> = views.into_iter().enumerate().collect();
-    work.into_par_iter().with_min_len(8).for_each(|(g, data)| {
-        let s = group_slots[g] as usize;
-        let points = &order[start[s] as usize..start[s + 1] as usize];
-        let fold = Fold { reach: &reach, block: coords[g], channels, positions, reach_ranges: &reach_ranges };
-        match table.direct() {
-            Some(kernel) => fold.run(data, points, &evidence, |d2| kernel.weight_la3dm_sq(d2)),
-            None => fold.run(data, points, &evidence, |d2| table.interpolate(d2)),
-        }
-    });
+    let cells = geometry.cells_per_block();
+    work.into_par_iter().with_min_len(8).for_each_init(
+        || Planes::new(channels, cells),
+        |planes, (g, data)| {
+            let s = group_slots[g] as usize;
+            let points = &order[start[s] as usize..start[s + 1] as usize];
+            let fold = Fold { reach: &reach, block: coords[g], positions, reach_ranges: &reach_ranges };
+            match table.direct() {
+                Some(kernel) => {
+                    let weight = |d2| kernel.weight_la3dm_sq(d2);
+                    fold.run(planes, points, &evidence, weight, |d2: [f32; 4]| d2.map(weight))
+                }
+                None => fold.run(planes, points, &evidence, |d2| table.interpolate(d2), |d2| table.interpolate4(d2)),
+            }
+            planes.add_to(data);
+        },
+    );
 
     IntegrateReport { pairs: pair_count, blocks_touched: group_slots.len(), blocks_created: grid.len() - before }
 }
@@ -291,24 +303,64 @@ impl SlotCache {
     }
 }
 
+/// One block's sums for one scan, channel-major: a channel's cells are
+/// contiguous, so a row of cells is one short vector. Only the channels the
+/// block's points name are zeroed and added back.
+struct Planes {
+    cells: usize,
+    sums: Vec<f32>,
+    touched: Vec<bool>,
+    order: Vec<usize>,
+}
+
+impl Planes {
+    fn new(channels: usize, cells: usize) -> Self {
+        Planes { cells, sums: vec![0.0; channels * cells], touched: vec![false; channels], order: Vec::new() }
+    }
+
+    /// The plane of `channel`, zeroed when the block first uses it.
+    #[inline]
+    fn touch(&mut self, channel: usize) {
+        if !self.touched[channel] {
+            self.touched[channel] = true;
+            self.order.push(channel);
+            self.sums[channel * self.cells..(channel + 1) * self.cells].fill(0.0);
+        }
+    }
+
+    /// Adds the sums into a block's cell-major statistics and forgets them.
+    fn add_to(&mut self, data: &mut [f32]) {
+        let channels = self.touched.len();
+        for &c in &self.order {
+            let plane = &self.sums[c * self.cells..(c + 1) * self.cells];
+            for (stats, &v) in data.chunks_exact_mut(channels).zip(plane) {
+                stats[c] += v;
+            }
+            self.touched[c] = false;
+        }
+        self.order.clear();
+    }
+}
+
 /// One block's share of an integration.
 struct Fold<'a> {
     reach: &'a Reach<'a>,
     block: BlockCoord,
-    channels: usize,
     positions: &'a [[f32; 3]],
     reach_ranges: &'a [[(i32, i32); 3]],
 }
 
 impl Fold<'_> {
-    /// Folds `points` into the block's `data`; `weight(d²)` is the kernel,
-    /// chosen once per block rather than per cell.
+    /// Sums the evidence of `points` into `planes`; `weight(d²)` is the kernel,
+    /// chosen once per block rather than per cell, and `weight_row` the same for
+    /// a whole row.
     fn run<const T: usize>(
         &self,
-        data: &mut [f32],
+        planes: &mut Planes,
         points: &[u32],
         evidence: &impl Fn(usize) -> Evidence<T>,
         weight: impl Fn(f32) -> f32,
+        weight_row: impl Fn([f32; WHOLE_ROW]) -> [f32; WHOLE_ROW],
     ) {
         let geometry = self.reach.geometry;
         let n = geometry.cells_per_axis();
@@ -321,6 +373,7 @@ impl Fold<'_> {
             }
         }
         let ell_sq = self.reach.table.support_sq();
+        let cells = planes.cells;
         // Squared offsets from the point to the block's cell centres, per axis.
         let mut sq = [[0f32; MAX_N]; 3];
         for &i in points {
@@ -332,25 +385,30 @@ impl Fold<'_> {
                 let (lo, hi) = self.reach_ranges[i][a];
                 let (lo, hi) = ((lo - first[a]).max(0), (hi - first[a]).min(n - 1));
                 empty |= lo > hi;
-                if !empty {
-                    for l in lo as usize..=hi as usize {
-                        let d = centres[a][l] - p[a];
-                        sq[a][l] = d * d;
-                    }
-                }
-                range[a] = (lo.max(0) as usize, hi.max(0) as usize);
+                range[a] = (lo.max(0) as usize, hi.max(0) as usize + 1);
             }
             if empty {
                 continue;
             }
+            for a in 0..3 {
+                // Whole rows (below) read every offset: fixed-length loops the compiler vectorises.
+                let (fl, fh) = if nu == WHOLE_ROW { (0, WHOLE_ROW) } else { range[a] };
+                for l in fl..fh {
+                    let d = centres[a][l] - p[a];
+                    sq[a][l] = d * d;
+                }
+            }
             let terms = evidence(i);
+            for &(channel, _) in &terms {
+                planes.touch(channel);
+            }
             let [(xl, xh), (yl, yh), (zl, zh)] = range;
-            for lz in zl..=zh {
+            for lz in zl..zh {
                 let z2 = sq[2][lz];
                 if z2 >= ell_sq {
                     continue;
                 }
-                for ly in yl..=yh {
+                for ly in yl..yh {
                     // The association of `dist_sq`: (dz² + dy²) + dx². Rows beyond the
                     // support are skipped; inside a row no test: `weight` is 0 outside
                     // the support and adding 0 is exact.
@@ -359,11 +417,21 @@ impl Fold<'_> {
                         continue;
                     }
                     let row = ly * nu + lz * nu * nu;
-                    for lx in xl..=xh {
-                        let k = weight(zy + sq[0][lx]);
-                        let stats = &mut data[(row + lx) * self.channels..][..self.channels];
+                    if nu == WHOLE_ROW {
+                        let sqx: &[f32; WHOLE_ROW] = sq[0][..WHOLE_ROW].try_into().expect("one row");
+                        let k = weight_row(std::array::from_fn(|l| zy + sqx[l]));
                         for (channel, value) in terms {
-                            stats[channel] += k * value;
+                            let sums = &mut planes.sums[channel * cells + row..][..WHOLE_ROW];
+                            for l in 0..WHOLE_ROW {
+                                sums[l] += k[l] * value;
+                            }
+                        }
+                    } else {
+                        for lx in xl..xh {
+                            let k = weight(zy + sq[0][lx]);
+                            for (channel, value) in terms {
+                                planes.sums[channel * cells + row + lx] += k * value;
+                            }
                         }
                     }
                 }

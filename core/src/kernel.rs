@@ -150,6 +150,41 @@ impl KernelTable {
         let (a, b) = (self.values[i as usize], self.values[i as usize + 1]);
         a + f * (b - a)
     }
+
+    /// [`KernelTable::interpolate`] of four squared distances (a row of cells),
+    /// bit for bit: the same operations in 4-lane SSE2, part of every x86-64.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub fn interpolate4(&self, d2: [f32; 4]) -> [f32; 4] {
+        use std::arch::x86_64::*;
+        let i_max = TABLE_INTERVALS as f32 + 1.0;
+        // SAFETY: SSE2 is part of the x86-64 baseline, so these instructions always exist;
+        // no intrinsic here touches memory.
+        let (f, i) = unsafe {
+            let x = _mm_mul_ps(bytemuck::cast(d2), _mm_set1_ps(self.scale));
+            // minps returns its second operand for NaN, as `f32::min` does here.
+            let x = _mm_max_ps(_mm_min_ps(x, _mm_set1_ps(i_max)), _mm_setzero_ps());
+            let i = _mm_cvttps_epi32(x);
+            (_mm_sub_ps(x, _mm_cvtepi32_ps(i)), bytemuck::cast::<__m128i, [i32; 4]>(i))
+        };
+        let v = &self.values;
+        // SAFETY: each lane of `x` is in [0, TABLE_INTERVALS + 1], so `i` and `i + 1`
+        // index the table's TABLE_INTERVALS + 3 values.
+        let (a, b): ([f32; 4], [f32; 4]) =
+            unsafe { (i.map(|i| *v.get_unchecked(i as usize)), i.map(|i| *v.get_unchecked(i as usize + 1))) };
+        // SAFETY: as above.
+        unsafe {
+            let (a, b): (__m128, __m128) = (bytemuck::cast(a), bytemuck::cast(b));
+            bytemuck::cast(_mm_add_ps(a, _mm_mul_ps(f, _mm_sub_ps(b, a))))
+        }
+    }
+
+    /// [`KernelTable::interpolate`] of four squared distances.
+    #[cfg(not(target_arch = "x86_64"))]
+    #[inline(always)]
+    pub fn interpolate4(&self, d2: [f32; 4]) -> [f32; 4] {
+        d2.map(|d| self.interpolate(d))
+    }
 }
 
 #[cfg(test)]
@@ -209,6 +244,18 @@ mod tests {
                 assert_eq!(t.weight(d2), t.at_sq(d2));
             }
         }
+    }
+
+    #[test]
+    fn four_lanes_equal_one_at_a_time() {
+        let t = KernelTable::new(&SparseKernel::new(10.0, 0.3).unwrap(), KernelForm::Exact);
+        let e = t.support_sq();
+        for i in 0..2000 {
+            let d: [f32; 4] = std::array::from_fn(|l| e * (i * 4 + l) as f32 / 7000.0);
+            assert_eq!(t.interpolate4(d).map(f32::to_bits), d.map(|x| t.interpolate(x).to_bits()), "{d:?}");
+        }
+        let odd = [f32::NAN, f32::INFINITY, 4.0 * e, 0.0];
+        assert_eq!(t.interpolate4(odd).map(f32::to_bits), odd.map(|x| t.interpolate(x).to_bits()));
     }
 
     #[test]
