@@ -74,7 +74,7 @@ fn friction_error(map: &Map, truth: &HashMap<CellIndex, CellTruth>) -> Value {
             continue;
         }
         let (b, i) = map.geometry().locate(*c);
-        let v = l.value(g.cell(b.key(), i));
+        let v = l.value(g.cell(b.key(), i).as_deref());
         if let (CellState::Observed, Some(m)) = (v.state, v.p) {
             let gt = t.field_sum / t.field_n as f64;
             err += (m as f64 - gt).abs();

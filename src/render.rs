@@ -57,14 +57,14 @@ impl TopDown {
         let geo = map.geometry();
         let items = g.iter().flat_map(|(key, data)| {
             let b = key.coord();
-            data.chunks_exact(g.channels()).enumerate().filter_map(move |(i, s)| {
-                if l.state(Some(s)) == CellState::Unknown {
+            data.cells().enumerate().filter_map(move |(i, s)| {
+                if l.state(Some(&s)) == CellState::Unknown {
                     return None;
                 }
                 Some((geo.cell_center(geo.cell_in_block(b, i)), s))
             })
         });
-        Some(self.draw(items.filter_map(|(p, s)| colour(&l.value(Some(s))).map(|c| (p, c)))))
+        Some(self.draw(items.filter_map(|(p, s)| colour(&l.value(Some(&s))).map(|c| (p, c)))))
     }
 }
 

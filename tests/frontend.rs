@@ -195,7 +195,7 @@ fn map_agreement(
         for (p, &t) in scan.map_points().iter().zip(&truth) {
             let Ok(c) = geo.cell_of_f32(*p) else { continue };
             let (b, li) = geo.locate(c);
-            let v = l.value(grid.cell(b.key(), li));
+            let v = l.value(grid.cell(b.key(), li).as_deref());
             if t == 0 || v.state != mlmap::core::CellState::Occupied {
                 continue;
             }

@@ -90,12 +90,12 @@ fn toy_coupling_matches_the_original_statistically() {
     let (trav, tg) = map.layer("trav").unwrap();
     let mut traversable = [0usize; 4];
     for (key, data) in sg.iter() {
-        for (i, s) in data.chunks_exact(sg.channels()).enumerate() {
-            let v = sem.value(Some(s));
+        for (i, s) in data.cells().enumerate() {
+            let v = sem.value(Some(&s));
             if v.state != CellState::Occupied {
                 continue;
             }
-            if trav.value(tg.cell(key, i)).p.is_some_and(|p| p > 0.5) {
+            if trav.value(tg.cell(key, i).as_deref()).p.is_some_and(|p| p > 0.5) {
                 traversable[v.class.unwrap() as usize] += 1;
             }
         }

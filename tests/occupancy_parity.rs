@@ -57,7 +57,7 @@ fn sim_structured_occupancy_matches_la3dm() {
     let mut by_state = std::collections::BTreeMap::new();
     let mut by_size = [0usize; 3];
     for (_, data) in grid.iter() {
-        let states: Vec<CellState> = data.chunks_exact(2).map(|c| layer.value(Some(c)).state).collect();
+        let states: Vec<CellState> = data.cells().map(|c| layer.value(Some(&c)).state).collect();
         for (st, size) in prune_block(&states) {
             *by_state.entry(format!("{st:?}")).or_insert(0usize) += 1;
             by_size[size] += 1;

@@ -129,7 +129,7 @@ fn bt_and_ot_exports_are_read_by_octomap_tools_and_round_trip() {
     for leaf in full.leaves().unwrap().iter().step_by(97) {
         let cell = geo.cell_of([leaf.x, leaf.y, leaf.z]).unwrap();
         let (b, i) = geo.locate(cell);
-        let v = l.value(g.cell(b.key(), i));
+        let v = l.value(g.cell(b.key(), i).as_deref());
         let (occupied, lo) = mlmap::export::occupancy_call(l, &v).unwrap();
         assert_eq!(leaf.log_odds, lo);
         assert_eq!(leaf.occupancy() > 0.5, occupied);

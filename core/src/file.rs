@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{MapError, Result};
 use crate::geometry::BlockKey;
-use crate::grid::LayerGrid;
+use crate::grid::{BlockStats, CellStats, LayerGrid};
 use crate::layer::Layer;
 use crate::map::{Map, MapParams};
 
@@ -57,16 +57,16 @@ fn bit(mask: &[u8], i: usize) -> bool {
 /// A block as: a bitmap of cells with any non-zero statistic; per such cell a
 /// bitmap of its non-zero channels and those values. Zero means all bits
 /// zero, so the encoding is lossless; most cells and channels are zero.
-fn write_block(out: &mut Vec<u8>, data: &[f32], channels: usize) {
-    let cells = data.len() / channels;
-    let mut cell_mask = vec![0u8; cells.div_ceil(8)];
-    for (i, c) in data.chunks_exact(channels).enumerate() {
+fn write_block(out: &mut Vec<u8>, block: BlockStats, channels: usize) {
+    let cells: Vec<CellStats> = block.cells().collect();
+    let mut cell_mask = vec![0u8; cells.len().div_ceil(8)];
+    for (i, c) in cells.iter().enumerate() {
         if c.iter().any(|v| v.to_bits() != 0) {
             cell_mask[i / 8] |= 1 << (i % 8);
         }
     }
     out.extend_from_slice(&cell_mask);
-    for (i, c) in data.chunks_exact(channels).enumerate() {
+    for (i, c) in cells.iter().enumerate() {
         if !bit(&cell_mask, i) {
             continue;
         }
@@ -95,7 +95,7 @@ fn read_block(r: &mut Reader, data: &mut [f32], channels: usize, layer: &str) ->
         for j in 0..channels {
             if bit(&m, j) {
                 let v = r.take(4, &what)?;
-                data[i * channels + j] = f32::from_le_bytes(v.try_into().expect("4 bytes"));
+                data[j * cells + i] = f32::from_le_bytes(v.try_into().expect("4 bytes"));
             }
         }
     }

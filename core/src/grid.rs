@@ -1,5 +1,10 @@
 //! Block storage of one layer: a hash map of blocks, each a dense array of
-//! `cells_per_block × channels` sufficient statistics (no per-cell allocation).
+//! `channels × cells_per_block` sufficient statistics (no per-cell allocation).
+//!
+//! A block is channel-major: channel `c` of all its cells is one contiguous
+//! plane. A scan usually brings a block only a few classes, so its update
+//! touches a few planes rather than every cell's whole record, and four cells
+//! of a row are one vector. A cell's statistics are gathered on read.
 //!
 //! Blocks live in large zeroed arenas, advised to use huge pages where the OS
 //! has them: a map grows by a few page faults per arena instead of one per
@@ -7,6 +12,7 @@
 
 use memmap2::MmapMut;
 use rustc_hash::FxHashMap;
+use smallvec::SmallVec;
 
 use crate::geometry::BlockKey;
 
@@ -37,9 +43,52 @@ impl Arena {
     }
 }
 
+/// One cell's statistics, one value per channel (inline up to 24 channels).
+pub type CellStats = SmallVec<[f32; 24]>;
+
+/// Read access to one block's statistics.
+#[derive(Clone, Copy, Debug)]
+pub struct BlockStats<'a> {
+    data: &'a [f32],
+    cells: usize,
+}
+
+impl<'a> BlockStats<'a> {
+    pub fn channels(&self) -> usize {
+        self.data.len() / self.cells
+    }
+
+    /// Channel `channel` of cell `cell`.
+    #[inline]
+    pub fn get(&self, cell: usize, channel: usize) -> f32 {
+        self.data[channel * self.cells + cell]
+    }
+
+    /// All channels of one cell.
+    pub fn cell(&self, cell: usize) -> CellStats {
+        self.data.iter().skip(cell).step_by(self.cells).copied().collect()
+    }
+
+    /// Every cell's statistics, by linear index.
+    pub fn cells(&self) -> impl Iterator<Item = CellStats> + 'a {
+        let b = *self;
+        (0..self.cells).map(move |i| b.cell(i))
+    }
+
+    /// One channel of every cell.
+    pub fn plane(&self, channel: usize) -> &'a [f32] {
+        &self.data[channel * self.cells..(channel + 1) * self.cells]
+    }
+
+    /// The raw channel-major values.
+    pub fn raw(&self) -> &'a [f32] {
+        self.data
+    }
+}
+
 /// The statistics of one layer over all its blocks.
 ///
-/// Cell `i` of a block occupies `data[i·channels .. (i+1)·channels]`.
+/// Channel `c` of cell `i` of a block is `data[c·cells_per_block + i]`.
 pub struct LayerGrid {
     channels: usize,
     cells_per_block: usize,
@@ -113,14 +162,13 @@ impl LayerGrid {
     }
 
     /// A block's statistics.
-    pub fn block(&self, key: BlockKey) -> Option<&[f32]> {
-        self.index.get(&key).map(|&s| self.slot_data(s))
+    pub fn block(&self, key: BlockKey) -> Option<BlockStats<'_>> {
+        self.index.get(&key).map(|&s| BlockStats { data: self.slot_data(s), cells: self.cells_per_block })
     }
 
     /// One cell's statistics.
-    pub fn cell(&self, key: BlockKey, local: usize) -> Option<&[f32]> {
-        let c = self.channels;
-        self.block(key).map(|b| &b[local * c..(local + 1) * c])
+    pub fn cell(&self, key: BlockKey, local: usize) -> Option<CellStats> {
+        self.block(key).map(|b| b.cell(local))
     }
 
     /// The slot of a block, allocating a zeroed one if absent.
@@ -141,13 +189,14 @@ impl LayerGrid {
         self.keys[slot as usize]
     }
 
+    /// A block's channel-major data.
     pub fn slot_data_mut(&mut self, slot: u32) -> &mut [f32] {
         let (arena, i) = (slot as usize / self.blocks_per_arena, slot as usize % self.blocks_per_arena);
         let n = self.block_len();
         &mut self.arenas[arena].floats_mut()[i * n..(i + 1) * n]
     }
 
-    /// Mutable views of the given slots, which must be strictly increasing.
+    /// Mutable channel-major data of the given slots, which must be strictly increasing.
     pub fn slots_mut(&mut self, slots: &[u32]) -> Vec<&mut [f32]> {
         debug_assert!(slots.windows(2).all(|w| w[0] < w[1]));
         let (n, per_arena, len) = (self.block_len(), self.blocks_per_arena, self.keys.len());
@@ -168,8 +217,9 @@ impl LayerGrid {
     }
 
     /// Blocks in insertion order.
-    pub fn iter(&self) -> impl Iterator<Item = (BlockKey, &[f32])> {
-        self.keys.iter().enumerate().map(|(s, &k)| (k, self.slot_data(s as u32)))
+    pub fn iter(&self) -> impl Iterator<Item = (BlockKey, BlockStats<'_>)> {
+        let cells = self.cells_per_block;
+        self.keys.iter().enumerate().map(move |(s, &k)| (k, BlockStats { data: self.slot_data(s as u32), cells }))
     }
 
     /// Block keys in ascending order (the canonical order of map files).
@@ -184,7 +234,7 @@ impl LayerGrid {
         assert_eq!(self.channels, other.channels);
         assert_eq!(self.cells_per_block, other.cells_per_block);
         for key in other.sorted_keys() {
-            let src = other.block(key).expect("key listed by the grid");
+            let src = other.block(key).expect("key listed by the grid").raw();
             let slot = self.slot_or_insert(key);
             for (d, s) in self.slot_data_mut(slot).iter_mut().zip(src) {
                 *d += *s;
@@ -206,7 +256,7 @@ impl Clone for LayerGrid {
         let mut copy = LayerGrid::new(self.channels, self.cells_per_block);
         for (key, data) in self.iter() {
             let slot = copy.slot_or_insert(key);
-            copy.slot_data_mut(slot).copy_from_slice(data);
+            copy.slot_data_mut(slot).copy_from_slice(data.raw());
         }
         copy
     }
@@ -223,8 +273,10 @@ mod tests {
         let b = g.slot_or_insert(BlockKey(2));
         assert_eq!(g.slot_or_insert(BlockKey(7)), a);
         assert_eq!(g.len(), 2);
-        g.slot_data_mut(b)[5] = 1.5;
-        assert_eq!(g.cell(BlockKey(2), 1).unwrap(), &[0.0, 0.0, 1.5]);
+        // Channel 2 of cell 1: channel-major.
+        g.slot_data_mut(b)[2 * 8 + 1] = 1.5;
+        assert_eq!(g.cell(BlockKey(2), 1).unwrap().as_slice(), &[0.0, 0.0, 1.5]);
+        assert_eq!(g.block(BlockKey(2)).unwrap().plane(2)[1], 1.5);
         assert_eq!(g.sorted_keys(), vec![BlockKey(2), BlockKey(7)]);
         let views = g.slots_mut(&[0, 1]);
         assert_eq!(views.len(), 2);
@@ -241,7 +293,7 @@ mod tests {
         let s = b.slot_or_insert(BlockKey(9));
         b.slot_data_mut(s)[1] = 4.0;
         a.add(&b);
-        assert_eq!(a.block(BlockKey(1)).unwrap(), &[3.0, 0.0]);
-        assert_eq!(a.block(BlockKey(9)).unwrap(), &[0.0, 4.0]);
+        assert_eq!(a.block(BlockKey(1)).unwrap().raw(), &[3.0, 0.0]);
+        assert_eq!(a.block(BlockKey(9)).unwrap().raw(), &[0.0, 4.0]);
     }
 }

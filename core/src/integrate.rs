@@ -241,26 +241,21 @@ where
     let reach_ranges: Vec<[(i32, i32); 3]> =
         positions.par_iter().map(|p| std::array::from_fn(|a| reach.cell_range(p[a], reach.radius_cells))).collect();
     let coords: Vec<BlockCoord> = group_slots.iter().map(|&s| grid.key_of_slot(s).coord()).collect();
-    let channels = grid.channels();
     let views = grid.slots_mut(&group_slots);
     let work: Vec<(usize, &mut [f32])> = views.into_iter().enumerate().collect();
     let cells = geometry.cells_per_block();
-    work.into_par_iter().with_min_len(8).for_each_init(
-        || Planes::new(channels, cells),
-        |planes, (g, data)| {
-            let s = group_slots[g] as usize;
-            let points = &order[start[s] as usize..start[s + 1] as usize];
-            let fold = Fold { reach: &reach, block: coords[g], positions, reach_ranges: &reach_ranges };
-            match table.direct() {
-                Some(kernel) => {
-                    let weight = |d2| kernel.weight_la3dm_sq(d2);
-                    fold.run(planes, points, &evidence, weight, |d2: [f32; 4]| d2.map(weight))
-                }
-                None => fold.run(planes, points, &evidence, |d2| table.interpolate(d2), |d2| table.interpolate4(d2)),
+    work.into_par_iter().with_min_len(8).for_each(|(g, data)| {
+        let s = group_slots[g] as usize;
+        let points = &order[start[s] as usize..start[s + 1] as usize];
+        let fold = Fold { reach: &reach, block: coords[g], cells, positions, reach_ranges: &reach_ranges };
+        match table.direct() {
+            Some(kernel) => {
+                let weight = |d2| kernel.weight_la3dm_sq(d2);
+                fold.run(data, points, &evidence, weight, |d2: [f32; 4]| d2.map(weight))
             }
-            planes.add_to(data);
-        },
-    );
+            None => fold.run(data, points, &evidence, |d2| table.interpolate(d2), |d2| table.interpolate4(d2)),
+        }
+    });
 
     IntegrateReport { pairs: pair_count, blocks_touched: group_slots.len(), blocks_created: grid.len() - before }
 }
@@ -303,60 +298,22 @@ impl SlotCache {
     }
 }
 
-/// One block's sums for one scan, channel-major: a channel's cells are
-/// contiguous, so a row of cells is one short vector. Only the channels the
-/// block's points name are zeroed and added back.
-struct Planes {
-    cells: usize,
-    sums: Vec<f32>,
-    touched: Vec<bool>,
-    order: Vec<usize>,
-}
-
-impl Planes {
-    fn new(channels: usize, cells: usize) -> Self {
-        Planes { cells, sums: vec![0.0; channels * cells], touched: vec![false; channels], order: Vec::new() }
-    }
-
-    /// The plane of `channel`, zeroed when the block first uses it.
-    #[inline]
-    fn touch(&mut self, channel: usize) {
-        if !self.touched[channel] {
-            self.touched[channel] = true;
-            self.order.push(channel);
-            self.sums[channel * self.cells..(channel + 1) * self.cells].fill(0.0);
-        }
-    }
-
-    /// Adds the sums into a block's cell-major statistics and forgets them.
-    fn add_to(&mut self, data: &mut [f32]) {
-        let channels = self.touched.len();
-        for &c in &self.order {
-            let plane = &self.sums[c * self.cells..(c + 1) * self.cells];
-            for (stats, &v) in data.chunks_exact_mut(channels).zip(plane) {
-                stats[c] += v;
-            }
-            self.touched[c] = false;
-        }
-        self.order.clear();
-    }
-}
-
 /// One block's share of an integration.
 struct Fold<'a> {
     reach: &'a Reach<'a>,
     block: BlockCoord,
+    cells: usize,
     positions: &'a [[f32; 3]],
     reach_ranges: &'a [[(i32, i32); 3]],
 }
 
 impl Fold<'_> {
-    /// Sums the evidence of `points` into `planes`; `weight(d²)` is the kernel,
+    /// Adds the evidence of `points` to the block's channel-major `data`; `weight(d²)` is the kernel,
     /// chosen once per block rather than per cell, and `weight_row` the same for
     /// a whole row.
     fn run<const T: usize>(
         &self,
-        planes: &mut Planes,
+        data: &mut [f32],
         points: &[u32],
         evidence: &impl Fn(usize) -> Evidence<T>,
         weight: impl Fn(f32) -> f32,
@@ -373,7 +330,7 @@ impl Fold<'_> {
             }
         }
         let ell_sq = self.reach.table.support_sq();
-        let cells = planes.cells;
+        let cells = self.cells;
         // Squared offsets from the point to the block's cell centres, per axis.
         let mut sq = [[0f32; MAX_N]; 3];
         for &i in points {
@@ -399,9 +356,6 @@ impl Fold<'_> {
                 }
             }
             let terms = evidence(i);
-            for &(channel, _) in &terms {
-                planes.touch(channel);
-            }
             let [(xl, xh), (yl, yh), (zl, zh)] = range;
             for lz in zl..zh {
                 let z2 = sq[2][lz];
@@ -421,7 +375,7 @@ impl Fold<'_> {
                         let sqx: &[f32; WHOLE_ROW] = sq[0][..WHOLE_ROW].try_into().expect("one row");
                         let k = weight_row(std::array::from_fn(|l| zy + sqx[l]));
                         for (channel, value) in terms {
-                            let sums = &mut planes.sums[channel * cells + row..][..WHOLE_ROW];
+                            let sums = &mut data[channel * cells + row..][..WHOLE_ROW];
                             for l in 0..WHOLE_ROW {
                                 sums[l] += k[l] * value;
                             }
@@ -430,7 +384,7 @@ impl Fold<'_> {
                         for lx in xl..xh {
                             let k = weight(zy + sq[0][lx]);
                             for (channel, value) in terms {
-                                planes.sums[channel * cells + row + lx] += k * value;
+                                data[channel * cells + row + lx] += k * value;
                             }
                         }
                     }

@@ -7,7 +7,7 @@
 use crate::compat::Compat;
 use crate::error::Result;
 use crate::geometry::Geometry;
-use crate::grid::LayerGrid;
+use crate::grid::{CellStats, LayerGrid};
 use crate::integrate::IntegrateReport;
 use crate::kernel::KernelTable;
 use crate::prepare::{PrepareParams, PreparedScan};
@@ -94,7 +94,7 @@ pub struct LayerView<'a> {
 
 impl<'a> LayerView<'a> {
     /// Statistics of the cell containing `p`, if its block is allocated.
-    pub fn stats_at(&self, p: [f32; 3]) -> Option<&'a [f32]> {
+    pub fn stats_at(&self, p: [f32; 3]) -> Option<CellStats> {
         let cell = self.geometry.cell_of_f32(p).ok()?;
         let (block, local) = self.geometry.locate(cell);
         self.grid.cell(block.key(), local)

@@ -38,7 +38,7 @@ pub mod voxel;
 pub use compat::Compat;
 pub use error::{MapError, Result};
 pub use geometry::{BlockCoord, BlockKey, CellIndex, Geometry};
-pub use grid::LayerGrid;
+pub use grid::{BlockStats, CellStats, LayerGrid};
 pub use integrate::{integrate, Evidence, IntegrateReport, Support};
 pub use kernel::{KernelForm, KernelTable, SparseKernel};
 pub use layer::{categorical_argmax, CellState, CellValue, Layer, LayerView, Posterior, UpdateContext};

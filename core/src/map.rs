@@ -254,14 +254,14 @@ impl Map {
 
     pub fn value_of_cell(&self, cell: CellIndex) -> Vec<(String, CellValue)> {
         let (block, local) = self.params.geometry.locate(cell);
-        self.layers().map(|(l, g)| (l.name().to_string(), l.value(g.cell(block.key(), local)))).collect()
+        self.layers().map(|(l, g)| (l.name().to_string(), l.value(g.cell(block.key(), local).as_deref()))).collect()
     }
 
     /// One layer's value at `p` (`None` if the layer does not exist).
     pub fn layer_value_at(&self, layer: &str, p: [f64; 3]) -> Result<Option<CellValue>> {
         let cell = self.params.geometry.cell_of(p)?;
         let (block, local) = self.params.geometry.locate(cell);
-        Ok(self.layer(layer).map(|(l, g)| l.value(g.cell(block.key(), local))))
+        Ok(self.layer(layer).map(|(l, g)| l.value(g.cell(block.key(), local).as_deref())))
     }
 
     /// Known cells of a layer whose centres lie in the box `[min, max]`.
@@ -280,7 +280,7 @@ impl Map {
                         continue;
                     }
                     let (b, i) = geo.locate(c);
-                    let v = l.value(g.cell(b.key(), i));
+                    let v = l.value(g.cell(b.key(), i).as_deref());
                     if v.state.is_known() {
                         out.push((c, v));
                     }
@@ -328,7 +328,7 @@ impl Map {
         let mut t = 0.0;
         while t <= max_range {
             let (b, i) = geo.locate(cell);
-            let v = l.value(g.cell(b.key(), i));
+            let v = l.value(g.cell(b.key(), i).as_deref());
             if v.state == CellState::Occupied {
                 return Ok(Some((t, cell, v)));
             }
@@ -349,7 +349,6 @@ impl Map {
         let layers: Vec<LayerSummary> = self
             .layers()
             .map(|(l, g)| {
-                let c = g.channels();
                 // Counted per block without allocating: state via `Layer::state`,
                 // the class of OCCUPIED categorical cells from the posterior.
                 let (counts, classes) = g
@@ -359,11 +358,11 @@ impl Map {
                     .map(|(_, data)| {
                         let mut s = [0usize; 4];
                         let mut k = BTreeMap::<u32, usize>::new();
-                        for cell in data.chunks_exact(c) {
-                            let state = l.state(Some(cell));
+                        for cell in data.cells() {
+                            let state = l.state(Some(&cell));
                             s[state as usize] += 1;
                             if state == CellState::Occupied {
-                                if let Posterior::Categorical { evidence, prior } = l.posterior(cell) {
+                                if let Posterior::Categorical { evidence, prior } = l.posterior(&cell) {
                                     *k.entry(categorical_argmax(evidence, prior) as u32).or_default() += 1;
                                 }
                             }

@@ -51,7 +51,7 @@ fn sparse(
     integrate(&mut grid, g, t, Support::Exact, pts, |i| [(0, 1.0), (1, w[i])]);
     let mut out = BTreeMap::new();
     for (key, data) in grid.iter() {
-        for (i, c) in data.chunks_exact(2).enumerate() {
+        for (i, c) in data.cells().enumerate() {
             if c[0] > 0.0 {
                 out.insert((key, i), [c[0], c[1]]);
             }

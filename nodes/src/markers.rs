@@ -79,7 +79,7 @@ fn surface_filter(map: &Map) -> impl Fn(CellIndex) -> bool + '_ {
         None => true,
         Some((layer, grid)) => {
             let (block, local) = map.geometry().locate(cell);
-            layer.state(grid.cell(block.key(), local)) == CellState::Occupied
+            layer.state(grid.cell(block.key(), local).as_deref()) == CellState::Occupied
         }
     }
 }

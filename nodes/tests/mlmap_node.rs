@@ -34,7 +34,11 @@ fn assert_same_maps(a: &Map, b: &Map) {
         assert_eq!(keys, g2.sorted_keys(), "layer {}: blocks differ", l1.name());
         for k in keys {
             let (x, y) = (g1.block(k).unwrap(), g2.block(k).unwrap());
-            assert!(x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()), "layer {}: block differs", l1.name());
+            assert!(
+                x.raw().iter().zip(y.raw()).all(|(p, q)| p.to_bits() == q.to_bits()),
+                "layer {}: block differs",
+                l1.name()
+            );
         }
     }
 }

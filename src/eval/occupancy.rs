@@ -100,7 +100,7 @@ pub fn eval_occupancy_map(truth: &TruthMap, map: &Map, layer: Option<&str>) -> R
     let e = eval_occupancy(truth, |p| match geo.cell_of(p) {
         Ok(cell) => {
             let (block, local) = geo.locate(cell);
-            l.state(g.cell(block.key(), local))
+            l.state(g.cell(block.key(), local).as_deref())
         }
         Err(_) => CellState::Unknown,
     });

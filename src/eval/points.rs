@@ -141,7 +141,7 @@ pub fn eval_points_with(
                         .ok()
                         .map(|c| {
                             let (b, li) = geo.locate(c);
-                            let v = l.value(grid.cell(b.key(), li));
+                            let v = l.value(grid.cell(b.key(), li).as_deref());
                             if v.state == CellState::Occupied {
                                 v.class.unwrap_or(0)
                             } else {

@@ -43,8 +43,8 @@ impl<'a> Judge<'a> {
         let Ok(cell) = geo.cell_of_f32(p) else { return false };
         let (block, local) = geo.locate(cell);
         for (l, g) in &self.layers {
-            match l.value(g.cell(block.key(), local)).p {
-                Some(v) if l.state(g.cell(block.key(), local)).is_known() => out.push(v > 0.5),
+            match l.value(g.cell(block.key(), local).as_deref()).p {
+                Some(v) if l.state(g.cell(block.key(), local).as_deref()).is_known() => out.push(v > 0.5),
                 _ => return false,
             }
         }

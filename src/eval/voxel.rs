@@ -89,6 +89,7 @@ pub fn eval_voxels(
         let mut calls = Vec::with_capacity(layers.len());
         for (l, g) in &layers {
             let stats = g.cell(block.key(), local);
+            let stats = stats.as_deref();
             match l.value(stats).p {
                 Some(p) if l.state(stats).is_known() => calls.push(p > 0.5),
                 _ => continue 'cells,
@@ -117,14 +118,15 @@ pub fn mean_variance(map: &Map, names: &[&str]) -> Result<Vec<f64>> {
     let mut sums = vec![0.0f64; layers.len()];
     let mut n = 0u64;
     for (key, data) in grid.iter() {
-        for (i, stats) in data.chunks_exact(grid.channels()).enumerate() {
-            if !first.state(Some(stats)).is_known() {
+        for (i, stats) in data.cells().enumerate() {
+            if !first.state(Some(&stats)).is_known() {
                 continue;
             }
             let vars: Option<Vec<f32>> = layers
                 .iter()
                 .map(|(l, g)| {
                     let s = g.cell(key, i);
+                    let s = s.as_deref();
                     if l.state(s).is_known() {
                         l.value(s).variance
                     } else {

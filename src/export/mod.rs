@@ -150,10 +150,10 @@ pub fn known_cells(map: &Map, layer: &dyn Layer, grid: &LayerGrid) -> Vec<(CellI
         .iter()
         .flat_map(|(key, data)| {
             let b = key.coord();
-            data.chunks_exact(grid.channels())
+            data.cells()
                 .enumerate()
                 .filter(move |(_, s)| layer.state(Some(s)) != CellState::Unknown)
-                .map(move |(i, s)| (geo.cell_in_block(b, i), layer.value(Some(s))))
+                .map(move |(i, s)| (geo.cell_in_block(b, i), layer.value(Some(&s))))
         })
         .collect();
     cells.sort_unstable_by_key(|(c, _)| *c);
@@ -167,8 +167,8 @@ pub fn known_in_any(map: &Map, layers: &[(&dyn Layer, &LayerGrid)]) -> Vec<CellI
     for (l, g) in layers {
         for (key, data) in g.iter() {
             let b = key.coord();
-            for (i, s) in data.chunks_exact(g.channels()).enumerate() {
-                if l.state(Some(s)) != CellState::Unknown {
+            for (i, s) in data.cells().enumerate() {
+                if l.state(Some(&s)) != CellState::Unknown {
                     set.insert(geo.cell_in_block(b, i));
                 }
             }

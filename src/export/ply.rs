@@ -130,6 +130,7 @@ pub fn write_ply(map: &Map, layer: Option<&str>, labels: Option<&str>, out: &Pat
             .iter()
             .map(|(l, g)| {
                 let stats = g.cell(block.key(), local);
+                let stats = stats.as_deref();
                 (l.state(stats) != CellState::Unknown).then(|| l.value(stats))
             })
             .collect();

@@ -22,6 +22,7 @@ use crate::pseudo::{beta_mode, measurement, semantic_beta};
 /// Probability of "traversable" that a posterior-reading source gives at `p`, if its cell is usable.
 fn source_probability(source: &Source, view: &LayerView, p: [f32; 3]) -> Option<f32> {
     let stats = view.stats_at(p)?;
+    let stats = stats.as_slice();
     match (source, view.layer.posterior(stats)) {
         (Source::Semantic { traversable, untraversable, .. }, Posterior::Categorical { evidence, prior }) => {
             // Only cells the semantic layer calls OCCUPIED carry class information.
