@@ -66,7 +66,12 @@ struct Reach<'a> {
     inv_res: f64,
 }
 
-impl Reach<'_> {
+impl<'a> Reach<'a> {
+    fn new(geometry: &'a Geometry, table: &'a KernelTable) -> Self {
+        let inv_res = 1.0 / geometry.resolution();
+        Reach { geometry, table, radius_cells: (table.support_sq() as f64).sqrt() * inv_res, inv_res }
+    }
+
     /// Lattice range of cells whose centre may lie within the support, on one axis.
     #[inline]
     fn cell_range(&self, v: f32, radius_cells: f64) -> (i32, i32) {
@@ -168,96 +173,208 @@ pub fn integrate<const T: usize, E>(
 where
     E: Fn(usize) -> Evidence<T> + Sync,
 {
-    if positions.is_empty() {
-        return IntegrateReport::default();
-    }
-    let inv_res = 1.0 / geometry.resolution();
-    let reach = Reach { geometry, table, radius_cells: (table.support_sq() as f64).sqrt() * inv_res, inv_res };
-
-    // 1. (slot of the target block, point) pairs, in point order, per chunk of
-    //    points. Blocks not yet allocated get MISSING and are noted with their key.
     let before = grid.len();
-    let mut chunks: Vec<ChunkPairs> = positions
-        .par_chunks(CHUNK)
-        .enumerate()
-        .map(|(c, chunk)| {
-            let mut out = ChunkPairs { pairs: Vec::with_capacity(chunk.len() * 8), missing: Vec::new() };
-            let mut cache = SlotCache::default();
-            for (j, &p) in chunk.iter().enumerate() {
-                let i = (c * CHUNK + j) as u32;
-                let mut emit = |key| {
-                    let slot = cache.slot(grid, key);
-                    if slot == MISSING {
-                        out.missing.push((out.pairs.len(), key));
-                    }
-                    out.pairs.push((slot, i));
-                };
-                match support {
-                    Support::Exact => reach.exact_targets(p, &mut emit),
-                    Support::La3dm => reach.la3dm_targets(p, &mut emit),
-                }
-            }
-            out
-        })
-        .collect();
+    let plan = Plan::new(grid, geometry, table, support, positions);
+    let mut report = plan.fold(grid, geometry, table, evidence);
+    report.blocks_created = grid.len() - before;
+    report
+}
 
-    // 2. Missing blocks are allocated in key order, so slots are deterministic.
-    let mut missing: Vec<BlockKey> = chunks.iter().flat_map(|c| c.missing.iter().map(|m| m.1)).collect();
-    if !missing.is_empty() {
-        missing.par_sort_unstable();
-        missing.dedup();
-        for k in &missing {
-            grid.slot_or_insert(*k);
+/// The part of an integration that depends only on the training points: the
+/// blocks they reach and, per block, its points in index order. Layers that
+/// fold the same points in one scan share it (see [`PlanCache`]).
+pub struct Plan {
+    support: Support,
+    positions: Vec<[f32; 3]>,
+    /// Target blocks; block `b`'s points are `order[start[b]..start[b + 1]]`.
+    keys: Vec<BlockKey>,
+    start: Vec<u32>,
+    order: Vec<u32>,
+    /// Per point, the lattice range of cells its support may reach, per axis.
+    reach_ranges: Vec<[(i32, i32); 3]>,
+}
+
+impl Plan {
+    /// Plans an integration of `positions`, allocating the blocks they reach in
+    /// `grid` (whose slots make the grouping a counting sort).
+    pub fn new(
+        grid: &mut LayerGrid,
+        geometry: &Geometry,
+        table: &KernelTable,
+        support: Support,
+        positions: &[[f32; 3]],
+    ) -> Plan {
+        let reach = Reach::new(geometry, table);
+        // 1. (slot of the target block, point) pairs, in point order, per chunk of
+        //    points. Blocks not yet allocated get MISSING and are noted with their key.
+        let mut chunks: Vec<ChunkPairs> = positions
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(c, chunk)| {
+                let mut out = ChunkPairs { pairs: Vec::with_capacity(chunk.len() * 8), missing: Vec::new() };
+                let mut cache = SlotCache::default();
+                for (j, &p) in chunk.iter().enumerate() {
+                    let i = (c * CHUNK + j) as u32;
+                    let mut emit = |key| {
+                        let slot = cache.slot(grid, key);
+                        if slot == MISSING {
+                            out.missing.push((out.pairs.len(), key));
+                        }
+                        out.pairs.push((slot, i));
+                    };
+                    match support {
+                        Support::Exact => reach.exact_targets(p, &mut emit),
+                        Support::La3dm => reach.la3dm_targets(p, &mut emit),
+                    }
+                }
+                out
+            })
+            .collect();
+
+        // 2. Missing blocks are allocated in key order, so slots are deterministic.
+        let mut missing: Vec<BlockKey> = chunks.iter().flat_map(|c| c.missing.iter().map(|m| m.1)).collect();
+        if !missing.is_empty() {
+            missing.par_sort_unstable();
+            missing.dedup();
+            for k in &missing {
+                grid.slot_or_insert(*k);
+            }
+            let g = &*grid;
+            chunks.par_iter_mut().for_each(|c| {
+                for &(at, key) in &c.missing {
+                    c.pairs[at].0 = g.slot(key).expect("allocated above");
+                }
+            });
         }
-        let g = &*grid;
-        chunks.par_iter_mut().for_each(|c| {
-            for &(at, key) in &c.missing {
-                c.pairs[at].0 = g.slot(key).expect("allocated above");
+        let pair_count: usize = chunks.iter().map(|c| c.pairs.len()).sum();
+
+        // 3. Counting sort by slot; stable, so each block sees its points in index order.
+        let blocks = grid.len();
+        let mut start = vec![0u32; blocks + 1];
+        for &(s, _) in chunks.iter().flat_map(|c| &c.pairs) {
+            start[s as usize + 1] += 1;
+        }
+        for i in 0..blocks {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut order = vec![0u32; pair_count];
+        for &(s, i) in chunks.iter().flat_map(|c| &c.pairs) {
+            order[fill[s as usize] as usize] = i;
+            fill[s as usize] += 1;
+        }
+        drop(chunks);
+        let slots: Vec<u32> = (0..blocks as u32).filter(|&s| start[s as usize + 1] > start[s as usize]).collect();
+        let mut group_start = Vec::with_capacity(slots.len() + 1);
+        group_start.push(0);
+        group_start.extend(slots.iter().map(|&s| start[s as usize + 1]));
+
+        let reach_ranges =
+            positions.par_iter().map(|p| std::array::from_fn(|a| reach.cell_range(p[a], reach.radius_cells))).collect();
+        Plan {
+            support,
+            positions: positions.to_vec(),
+            keys: slots.iter().map(|&s| grid.key_of_slot(s)).collect(),
+            start: group_start,
+            order,
+            reach_ranges,
+        }
+    }
+
+    /// Whether this plan is for exactly these points.
+    pub fn is_for(&self, support: Support, positions: &[[f32; 3]]) -> bool {
+        self.support == support
+            && self.positions.len() == positions.len()
+            && self.positions.iter().flatten().zip(positions.iter().flatten()).all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+
+    /// Folds the planned points' evidence into `grid`, allocating the planned
+    /// blocks it lacks (in key order). Each block is folded by one task.
+    pub fn fold<const T: usize, E>(
+        &self,
+        grid: &mut LayerGrid,
+        geometry: &Geometry,
+        table: &KernelTable,
+        evidence: E,
+    ) -> IntegrateReport
+    where
+        E: Fn(usize) -> Evidence<T> + Sync,
+    {
+        let before = grid.len();
+        let mut missing: Vec<BlockKey> = self.keys.iter().copied().filter(|k| !grid.contains(*k)).collect();
+        missing.sort_unstable();
+        for k in missing {
+            grid.slot_or_insert(k);
+        }
+        // Slots in increasing order, each with its planned block.
+        let mut work: Vec<(u32, usize)> =
+            self.keys.iter().enumerate().map(|(b, k)| (grid.slot(*k).expect("allocated above"), b)).collect();
+        work.sort_unstable();
+        let slots: Vec<u32> = work.iter().map(|w| w.0).collect();
+        let views = grid.slots_mut(&slots);
+        let reach = Reach::new(geometry, table);
+        let cells = geometry.cells_per_block();
+        let jobs: Vec<(usize, &mut [f32])> = work.iter().map(|w| w.1).zip(views).collect();
+        jobs.into_par_iter().with_min_len(8).for_each(|(b, data)| {
+            let points = &self.order[self.start[b] as usize..self.start[b + 1] as usize];
+            let fold = Fold {
+                reach: &reach,
+                block: self.keys[b].coord(),
+                cells,
+                positions: &self.positions,
+                reach_ranges: &self.reach_ranges,
+            };
+            match table.direct() {
+                Some(kernel) => {
+                    let weight = |d2| kernel.weight_la3dm_sq(d2);
+                    fold.run(data, points, &evidence, weight, |d2: [f32; 4]| d2.map(weight))
+                }
+                None => fold.run(data, points, &evidence, |d2| table.interpolate(d2), |d2| table.interpolate4(d2)),
             }
         });
-    }
-    let pair_count: usize = chunks.iter().map(|c| c.pairs.len()).sum();
-
-    // 3. Counting sort by slot; stable, so each block sees its points in index order.
-    let blocks = grid.len();
-    let mut start = vec![0u32; blocks + 1];
-    for &(s, _) in chunks.iter().flat_map(|c| &c.pairs) {
-        start[s as usize + 1] += 1;
-    }
-    for i in 0..blocks {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut order = vec![0u32; pair_count];
-    for &(s, i) in chunks.iter().flat_map(|c| &c.pairs) {
-        order[fill[s as usize] as usize] = i;
-        fill[s as usize] += 1;
-    }
-    drop(fill);
-    drop(chunks);
-    let group_slots: Vec<u32> = (0..blocks as u32).filter(|&s| start[s as usize + 1] > start[s as usize]).collect();
-
-    // 4. Fold each block on its own task; each point's lattice reach is computed once.
-    let reach_ranges: Vec<[(i32, i32); 3]> =
-        positions.par_iter().map(|p| std::array::from_fn(|a| reach.cell_range(p[a], reach.radius_cells))).collect();
-    let coords: Vec<BlockCoord> = group_slots.iter().map(|&s| grid.key_of_slot(s).coord()).collect();
-    let views = grid.slots_mut(&group_slots);
-    let work: Vec<(usize, &mut [f32])> = views.into_iter().enumerate().collect();
-    let cells = geometry.cells_per_block();
-    work.into_par_iter().with_min_len(8).for_each(|(g, data)| {
-        let s = group_slots[g] as usize;
-        let points = &order[start[s] as usize..start[s + 1] as usize];
-        let fold = Fold { reach: &reach, block: coords[g], cells, positions, reach_ranges: &reach_ranges };
-        match table.direct() {
-            Some(kernel) => {
-                let weight = |d2| kernel.weight_la3dm_sq(d2);
-                fold.run(data, points, &evidence, weight, |d2: [f32; 4]| d2.map(weight))
-            }
-            None => fold.run(data, points, &evidence, |d2| table.interpolate(d2), |d2| table.interpolate4(d2)),
+        IntegrateReport {
+            pairs: self.order.len(),
+            blocks_touched: self.keys.len(),
+            blocks_created: grid.len() - before,
         }
-    });
+    }
+}
 
-    IntegrateReport { pairs: pair_count, blocks_touched: group_slots.len(), blocks_created: grid.len() - before }
+/// The plans made while one scan is folded, for the layers that come after.
+#[derive(Default)]
+pub struct PlanCache {
+    plans: std::sync::Mutex<Vec<std::sync::Arc<Plan>>>,
+}
+
+impl PlanCache {
+    /// Folds `positions` into `grid` with a plan of this scan for the same
+    /// points if there is one, else with a new plan, kept for later layers.
+    pub fn integrate<const T: usize, E>(
+        &self,
+        grid: &mut LayerGrid,
+        geometry: &Geometry,
+        table: &KernelTable,
+        support: Support,
+        positions: &[[f32; 3]],
+        evidence: E,
+    ) -> IntegrateReport
+    where
+        E: Fn(usize) -> Evidence<T> + Sync,
+    {
+        if positions.is_empty() {
+            return IntegrateReport::default();
+        }
+        let before = grid.len();
+        let known = self.plans.lock().expect("plan cache").iter().find(|p| p.is_for(support, positions)).cloned();
+        let plan = known.unwrap_or_else(|| {
+            let plan = std::sync::Arc::new(Plan::new(grid, geometry, table, support, positions));
+            self.plans.lock().expect("plan cache").push(plan.clone());
+            plan
+        });
+        let mut report = plan.fold(grid, geometry, table, evidence);
+        report.blocks_created = grid.len() - before;
+        report
+    }
 }
 
 /// Slot of a block that is not allocated yet.

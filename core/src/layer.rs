@@ -8,7 +8,7 @@ use crate::compat::Compat;
 use crate::error::Result;
 use crate::geometry::Geometry;
 use crate::grid::{CellStats, LayerGrid};
-use crate::integrate::IntegrateReport;
+use crate::integrate::{Evidence, IntegrateReport, PlanCache, Support};
 use crate::kernel::KernelTable;
 use crate::prepare::{PrepareParams, PreparedScan};
 
@@ -112,6 +112,25 @@ pub struct UpdateContext<'a> {
     /// Views of the layers named by [`Layer::reads`], in that order, already
     /// updated with this scan.
     pub inputs: Vec<LayerView<'a>>,
+    /// Integration plans of this scan, shared by layers that fold the same points.
+    pub plans: &'a PlanCache,
+}
+
+impl UpdateContext<'_> {
+    /// [`crate::integrate`] with this map's geometry and kernel, reusing the
+    /// scan's plan when an earlier layer folded the same points.
+    pub fn integrate<const T: usize, E>(
+        &self,
+        grid: &mut LayerGrid,
+        support: Support,
+        positions: &[[f32; 3]],
+        evidence: E,
+    ) -> IntegrateReport
+    where
+        E: Fn(usize) -> Evidence<T> + Sync,
+    {
+        self.plans.integrate(grid, self.geometry, self.kernel, support, positions, evidence)
+    }
 }
 
 /// A map layer plugin.

@@ -39,7 +39,7 @@ pub use compat::Compat;
 pub use error::{MapError, Result};
 pub use geometry::{BlockCoord, BlockKey, CellIndex, Geometry};
 pub use grid::{BlockStats, CellStats, LayerGrid};
-pub use integrate::{integrate, Evidence, IntegrateReport, Support};
+pub use integrate::{integrate, Evidence, IntegrateReport, Plan, PlanCache, Support};
 pub use kernel::{KernelForm, KernelTable, SparseKernel};
 pub use layer::{categorical_argmax, CellState, CellValue, Layer, LayerView, Posterior, UpdateContext};
 pub use map::{InsertReport, LayerReport, LayerSummary, Map, MapParams, MapSummary};

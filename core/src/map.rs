@@ -10,7 +10,7 @@ use crate::compat::Compat;
 use crate::error::{MapError, Result};
 use crate::geometry::{BlockKey, CellIndex, Geometry};
 use crate::grid::LayerGrid;
-use crate::integrate::IntegrateReport;
+use crate::integrate::{IntegrateReport, PlanCache};
 use crate::kernel::{KernelForm, KernelTable, SparseKernel};
 use crate::layer::{categorical_argmax, CellState, CellValue, Layer, LayerView, Posterior, UpdateContext};
 use crate::prepare::{prepare, PrepareParams, PreparedScan};
@@ -217,6 +217,7 @@ impl Map {
             dropped_non_finite: prepared.dropped_non_finite,
             layers: Vec::new(),
         };
+        let plans = PlanCache::default();
         for i in 0..self.layers.len() {
             let (done, rest) = self.grids.split_at_mut(i);
             let layer = &*self.layers[i];
@@ -236,6 +237,7 @@ impl Map {
                 prepare: &self.params.prepare,
                 seed: self.params.seed,
                 inputs,
+                plans: &plans,
             };
             let start = std::time::Instant::now();
             let r: IntegrateReport = layer.update(&ctx, &mut rest[0])?;

@@ -1,6 +1,6 @@
 //! One scan's evidence: in-range hits whose field value is finite.
 
-use mlmap_core::{integrate, Compat, IntegrateReport, LayerGrid, Support, UpdateContext};
+use mlmap_core::{Compat, IntegrateReport, LayerGrid, Support, UpdateContext};
 
 pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid, field: &str) -> IntegrateReport {
     let scan = ctx.scan;
@@ -11,5 +11,5 @@ pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid, field: &str) -> Integrate
         Compat::Exact => Support::Exact,
         Compat::La3dm => Support::La3dm,
     };
-    integrate(grid, ctx.geometry, ctx.kernel, support, &positions, |i| [(0, 1.0), (1, f[i])])
+    ctx.integrate(grid, support, &positions, |i| [(0, 1.0), (1, f[i])])
 }

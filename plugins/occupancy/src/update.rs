@@ -1,6 +1,6 @@
 //! One scan's occupancy evidence: in-range hits occupied, free samples free.
 
-use mlmap_core::{integrate, Compat, IntegrateReport, LayerGrid, Support, UpdateContext};
+use mlmap_core::{Compat, IntegrateReport, LayerGrid, Support, UpdateContext};
 
 pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid) -> IntegrateReport {
     let scan = ctx.scan;
@@ -11,5 +11,5 @@ pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid) -> IntegrateReport {
         Compat::Exact => Support::Exact,
         Compat::La3dm => Support::La3dm,
     };
-    integrate(grid, ctx.geometry, ctx.kernel, support, &positions, |i| [(usize::from(i >= hits), 1.0)])
+    ctx.integrate(grid, support, &positions, |i| [(usize::from(i >= hits), 1.0)])
 }

@@ -1,6 +1,6 @@
 //! One scan's evidence: in-range hits with their class plus free samples as class 0.
 
-use mlmap_core::{integrate, Compat, IntegrateReport, LayerGrid, PreparedScan, Support, UpdateContext};
+use mlmap_core::{Compat, IntegrateReport, LayerGrid, PreparedScan, Support, UpdateContext};
 
 /// Training set of the semantic layer: `(positions, classes)`.
 pub fn training_set(scan: &PreparedScan) -> (Vec<[f32; 3]>, Vec<u32>) {
@@ -23,7 +23,7 @@ pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid, num_class: usize) -> Inte
         Compat::La3dm => Support::La3dm,
     };
     // Classes ≥ num_class only pass `check` in la3dm mode, where the original ignores them.
-    integrate(grid, ctx.geometry, ctx.kernel, support, &positions, |i| {
+    ctx.integrate(grid, support, &positions, |i| {
         let c = classes[i] as usize;
         // A zero term still allocates the point's blocks, as the original does.
         if c < num_class {

@@ -11,9 +11,7 @@
 use mlmap_core::normal::probability_in_interval;
 use mlmap_core::rng::stream_id;
 use mlmap_core::voxel::{downsample, PointCloud};
-use mlmap_core::{
-    integrate, CellState, Compat, IntegrateReport, LayerGrid, LayerView, Posterior, Result, Support, UpdateContext,
-};
+use mlmap_core::{CellState, Compat, IntegrateReport, LayerGrid, LayerView, Posterior, Result, Support, UpdateContext};
 use rayon::prelude::*;
 
 use crate::params::{Coupling, Source};
@@ -58,7 +56,7 @@ fn fold_measurements(
     y: &[f32],
     n: &[f32],
 ) -> IntegrateReport {
-    integrate(grid, ctx.geometry, ctx.kernel, support, positions, |i| [(0, y[i]), (1, n[i] - y[i])])
+    ctx.integrate(grid, support, positions, |i| [(0, y[i]), (1, n[i] - y[i])])
 }
 
 pub fn fold_exact(
