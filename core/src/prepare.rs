@@ -71,28 +71,21 @@ fn channel_len_ok(name: &str, len: usize, points: usize, seq: u64) -> Result<()>
     Ok(())
 }
 
-fn free_samples(origin: [f32; 3], hit: [f32; 3], step: f64, with_origin: bool, out: &mut Vec<[f32; 3]>) {
+/// Free-space samples along the beam from `origin` to `hit`: every `step`
+/// from the origin, plus one `step` short of the hit (and the origin itself
+/// with `with_origin`), in that order.
+fn free_samples(origin: [f32; 3], hit: [f32; 3], step: f64, with_origin: bool) -> impl Iterator<Item = [f32; 3]> {
     let o = [origin[0] as f64, origin[1] as f64, origin[2] as f64];
     let d = [hit[0] as f64 - o[0], hit[1] as f64 - o[1], hit[2] as f64 - o[2]];
     let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-    if with_origin {
-        out.push(origin);
-    }
-    if len <= 0.0 {
-        return;
-    }
-    let at = |t: f64| {
+    let at = move |t: f64| {
         let s = t / len;
         [(o[0] + d[0] * s) as f32, (o[1] + d[1] * s) as f32, (o[2] + d[2] * s) as f32]
     };
-    let mut t = step;
-    while t < len {
-        out.push(at(t));
-        t += step;
-    }
-    if len > step {
-        out.push(at(len - step));
-    }
+    // `t += step` accumulates as the original does, so samples fall where its do.
+    let along = std::iter::successors(Some(step), move |t| Some(t + step)).take_while(move |&t| len > 0.0 && t < len);
+    let last = (len > 0.0 && len > step).then(|| at(len - step));
+    with_origin.then_some(origin).into_iter().chain(along.map(at)).chain(last)
 }
 
 /// Prepares one scan. Fails, touching nothing, on mismatched channels or
@@ -136,9 +129,9 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
         params.max_range <= 0.0 || d2 <= max_sq
     };
     let range_first = params.compat == Compat::Exact;
-    let finite: Vec<bool> = world.par_iter().map(|p| p.iter().all(|v| v.is_finite())).collect();
+    let finite = |p: &[f32; 3]| p.iter().all(|v| v.is_finite());
     let keep: Vec<usize> =
-        (0..n).into_par_iter().filter(|&i| finite[i] && (!range_first || within(&world[i]))).collect();
+        (0..n).into_par_iter().filter(|&i| finite(&world[i]) && (!range_first || within(&world[i]))).collect();
     if let Some(&bad) = keep.par_iter().find_first(|&&i| !geometry.in_range(world[i])) {
         let p = world[bad];
         return Err(MapError::BadScan {
@@ -152,7 +145,7 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
             ),
         });
     }
-    let dropped_non_finite = finite.iter().filter(|f| !**f).count();
+    let dropped_non_finite = world.par_iter().filter(|p| !finite(p)).count();
     let pick_f = |v: &Vec<f32>| keep.par_iter().map(|&i| v[i]).collect::<Vec<f32>>();
     let raw = PointCloud {
         positions: keep.par_iter().map(|&i| world[i]).collect(),
@@ -171,11 +164,7 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
         .par_iter()
         .zip(in_range.par_iter())
         .filter(|(_, &r)| r)
-        .flat_map_iter(|(&p, _)| {
-            let mut v = Vec::new();
-            free_samples(origin, p, params.free_resolution, with_origin, &mut v);
-            v
-        })
+        .flat_map_iter(|(&p, _)| free_samples(origin, p, params.free_resolution, with_origin))
         .collect();
     let free =
         downsample(&PointCloud { positions: samples, ..Default::default() }, params.ds_resolution)?.cloud.positions;
@@ -202,16 +191,15 @@ mod tests {
 
     #[test]
     fn free_samples_follow_the_beam_rule() {
-        let mut v = Vec::new();
-        free_samples([0.0; 3], [1.2, 0.0, 0.0], 0.5, false, &mut v);
-        let xs: Vec<f32> = v.iter().map(|p| p[0]).collect();
+        let xs: Vec<f32> = free_samples([0.0; 3], [1.2, 0.0, 0.0], 0.5, false).map(|p| p[0]).collect();
         assert_eq!(xs.len(), 3);
         for (x, want) in xs.iter().zip([0.5, 1.0, 0.7]) {
             assert!((x - want).abs() < 1e-6, "{xs:?}");
         }
-        v.clear();
-        free_samples([0.0; 3], [0.4, 0.0, 0.0], 0.5, true, &mut v);
+        let v: Vec<[f32; 3]> = free_samples([0.0; 3], [0.4, 0.0, 0.0], 0.5, true).collect();
         assert_eq!(v, vec![[0.0; 3]]);
+        let at_origin: Vec<[f32; 3]> = free_samples([1.0; 3], [1.0; 3], 0.5, true).collect();
+        assert_eq!(at_origin, vec![[1.0; 3]]);
     }
 
     #[test]
