@@ -81,17 +81,11 @@ impl<'a> Reach<'a> {
         (lo as i32, hi as i32)
     }
 
-    /// Smallest squared axis offset from `v` to a cell centre in `[first, first+n)`.
+    /// Squared offset from `v` to the centre of cell `c`.
     #[inline]
-    fn nearest_axis_sq(&self, v: f32, first: i32, n: i32) -> f32 {
-        let m = floor_i64(v as f64 * self.inv_res) as i32;
-        let mut best = f32::INFINITY;
-        for c in [m - 1, m, m + 1] {
-            let c = c.clamp(first, first + n - 1);
-            let d = self.geometry.center_f32(c) - v;
-            best = best.min(d * d);
-        }
-        best
+    fn axis_sq(&self, v: f32, c: i32) -> f32 {
+        let d = self.geometry.center_f32(c) - v;
+        d * d
     }
 
     /// Blocks with at least one cell centre where the point's kernel is positive.
@@ -106,8 +100,21 @@ impl<'a> Reach<'a> {
             let (bl, bh) = (g.block_of_cell_axis(cl), g.block_of_cell_axis(ch));
             first[a] = bl;
             count[a] = (bh - bl + 1).clamp(0, MAX_BLOCKS_PER_AXIS as i32) as usize;
+            // The nearest centre of a block is that of the point's cell `m`, clamped
+            // to the block; m ± 1 as well, against rounding at cell faces.
+            let m = floor_i64(p[a] as f64 * self.inv_res) as i32;
+            let around = [m - 1, m, m + 1].map(|c| (c, self.axis_sq(p[a], c)));
             for j in 0..count[a] {
-                near[a][j] = self.nearest_axis_sq(p[a], (bl + j as i32) * n - n / 2, n);
+                let lo = (bl + j as i32) * n - n / 2;
+                let hi = lo + n - 1;
+                near[a][j] = if m + 1 < lo {
+                    self.axis_sq(p[a], lo)
+                } else if m - 1 > hi {
+                    self.axis_sq(p[a], hi)
+                } else {
+                    // Clamping m - 1 .. m + 1 to [lo, hi] only yields cells among them.
+                    around.iter().filter(|(c, _)| (lo..=hi).contains(c)).fold(f32::INFINITY, |b, &(_, d)| b.min(d))
+                };
             }
         }
         for z in 0..count[2] {
