@@ -321,28 +321,47 @@ impl Plan {
         let views = grid.slots_mut(&slots);
         let reach = Reach::new(geometry, table);
         let cells = geometry.cells_per_block();
-        let jobs: Vec<(usize, &mut [f32])> = work.iter().map(|w| w.1).zip(views).collect();
-        jobs.into_par_iter().with_min_len(8).for_each(|(b, data)| {
-            let points = &self.order[self.start[b] as usize..self.start[b + 1] as usize];
-            let fold = Fold {
-                reach: &reach,
-                block: self.keys[b].coord(),
-                cells,
-                positions: &self.positions,
-                reach_ranges: &self.reach_ranges,
-            };
-            match table.direct() {
-                Some(kernel) => {
-                    let weight = |d2| kernel.weight_la3dm_sq(d2);
-                    fold.run(data, points, &evidence, weight, |d2: [f32; 4]| d2.map(weight))
+        let mut jobs: Vec<(usize, &mut [f32])> = work.iter().map(|w| w.1).zip(views).collect();
+        let points_of = |b: usize| &self.order[self.start[b] as usize..self.start[b + 1] as usize];
+        jobs.par_chunks_mut(FOLD_CHUNK).for_each(|chunk| {
+            for j in 0..chunk.len() {
+                if let Some((next, data)) = chunk.get(j + 1) {
+                    prefetch_planes(data, cells, points_of(*next), &evidence);
                 }
-                None => fold.run(data, points, &evidence, |d2| table.interpolate(d2), |d2| table.interpolate4(d2)),
+                let (b, data) = &mut chunk[j];
+                self.fold_block(*b, data, points_of(*b), &reach, table, &evidence);
             }
         });
         IntegrateReport {
             pairs: self.order.len(),
             blocks_touched: self.keys.len(),
             blocks_created: grid.len() - before,
+        }
+    }
+
+    /// Folds planned block `b`'s points into its channel-major `data`.
+    fn fold_block<const T: usize>(
+        &self,
+        b: usize,
+        data: &mut [f32],
+        points: &[u32],
+        reach: &Reach,
+        table: &KernelTable,
+        evidence: &(impl Fn(usize) -> Evidence<T> + Sync),
+    ) {
+        let fold = Fold {
+            reach,
+            block: self.keys[b].coord(),
+            cells: reach.geometry.cells_per_block(),
+            positions: &self.positions,
+            reach_ranges: &self.reach_ranges,
+        };
+        match table.direct() {
+            Some(kernel) => {
+                let weight = |d2| kernel.weight_la3dm_sq(d2);
+                fold.run(data, points, evidence, weight, |d2: [f32; 4]| d2.map(weight))
+            }
+            None => fold.run(data, points, evidence, |d2| table.interpolate(d2), |d2| table.interpolate4(d2)),
         }
     }
 }
@@ -381,6 +400,37 @@ impl PlanCache {
         let mut report = plan.fold(grid, geometry, table, evidence);
         report.blocks_created = grid.len() - before;
         report
+    }
+}
+
+/// Blocks per sequential run of the fold (one task), so the next block's
+/// statistics can be fetched while the current one is folded.
+const FOLD_CHUNK: usize = 16;
+
+/// Asks the cache for the planes of `data` (a channel-major block) that the
+/// points' evidence will add to: the map is far larger than the caches, and a
+/// block is usually a few planes of many.
+fn prefetch_planes<const T: usize>(
+    data: &[f32],
+    cells: usize,
+    points: &[u32],
+    evidence: &impl Fn(usize) -> Evidence<T>,
+) {
+    let mut seen = 0u64;
+    for &i in points {
+        for (channel, _) in evidence(i as usize) {
+            let bit = 1u64 << (channel % 64);
+            if seen & bit == 0 {
+                seen |= bit;
+                #[cfg(target_arch = "x86_64")]
+                for line in data[channel * cells..(channel + 1) * cells].chunks(16) {
+                    // SAFETY: a prefetch is only a hint and reads nothing; the address is inside `data`.
+                    unsafe {
+                        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(line.as_ptr().cast())
+                    };
+                }
+            }
+        }
     }
 }
 
