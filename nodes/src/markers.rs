@@ -18,7 +18,7 @@
 
 use mlmap::export::{known_cells, Palette};
 use mlmap::render::jet;
-use mlmap_core::{CellIndex, CellState, CellValue, Layer, Map};
+use mlmap_core::{categorical_argmax, CellIndex, CellState, CellValue, Layer, Map, Posterior};
 
 use crate::msg::geometry_msgs::Point;
 use crate::msg::std_msgs::ColorRGBA;
@@ -72,36 +72,53 @@ fn centres(map: &Map, cells: impl Iterator<Item = (CellIndex, [f32; 4])>) -> Cub
     cells.map(|(c, colour)| (geo.cell_center(c), colour)).collect()
 }
 
-/// Whether a cell counts as "occupied surface" for the Beta layers' markers.
-fn surface_filter(map: &Map) -> impl Fn(CellIndex) -> bool + '_ {
-    let semantic = map.layers().find(|(l, _)| l.kind() == "semantic");
-    move |cell| match semantic {
-        None => true,
-        Some((layer, grid)) => {
-            let (block, local) = map.geometry().locate(cell);
-            layer.state(grid.cell(block.key(), local).as_deref()) == CellState::Occupied
-        }
-    }
-}
-
-/// OCCUPIED cells of a semantic layer in their class colours.
+/// OCCUPIED cells of a semantic layer in their class colours, in cell order.
+/// Only each cell's state and most probable class are computed (not its full
+/// value): this runs over the whole map at every marker refresh.
 pub fn semantic_cubes(map: &Map, layer: &dyn Layer, palette: &Palette) -> Cubes {
     let (_, grid) = map.layer(layer.name()).expect("layer of this map");
-    let cells = known_cells(map, layer, grid);
-    centres(
-        map,
-        cells
-            .into_iter()
-            .filter(|(_, v)| v.state == CellState::Occupied)
-            .map(|(c, v)| (c, rgb(palette.color(v.class.unwrap_or(0))))),
-    )
+    let geo = map.geometry();
+    let mut cells: Vec<(CellIndex, u32)> = Vec::new();
+    for (key, block) in grid.iter() {
+        for (i, stats) in block.cells().enumerate() {
+            if layer.state(Some(&stats)) != CellState::Occupied {
+                continue;
+            }
+            let class = match layer.posterior(&stats) {
+                Posterior::Categorical { evidence, prior } => categorical_argmax(evidence, prior) as u32,
+                _ => 0,
+            };
+            cells.push((geo.cell_in_block(key.coord(), i), class));
+        }
+    }
+    cells.sort_unstable_by_key(|(c, _)| *c);
+    centres(map, cells.into_iter().map(|(c, class)| (c, rgb(palette.color(class)))))
 }
 
-/// Cells a Beta (traversability-like) or Gaussian layer draws, with their values.
+/// Cells a Beta (traversability-like) or Gaussian layer draws, with their
+/// values, in cell order: known cells that the map's semantic layer (if any)
+/// calls OCCUPIED. The semantic block is looked up once per block, not per cell.
 fn drawn_cells(map: &Map, layer: &dyn Layer) -> Vec<(CellIndex, CellValue)> {
     let (_, grid) = map.layer(layer.name()).expect("layer of this map");
-    let on_surface = surface_filter(map);
-    known_cells(map, layer, grid).into_iter().filter(|(c, _)| on_surface(*c)).collect()
+    let semantic = map.layers().find(|(l, _)| l.kind() == "semantic");
+    let geo = map.geometry();
+    let mut cells = Vec::new();
+    for (key, block) in grid.iter() {
+        let surface = semantic.map(|(l, g)| (l, g.block(key)));
+        for (i, stats) in block.cells().enumerate() {
+            if layer.state(Some(&stats)) == CellState::Unknown {
+                continue;
+            }
+            if let Some((l, b)) = surface {
+                if l.state(b.map(|b| b.cell(i)).as_deref()) != CellState::Occupied {
+                    continue;
+                }
+            }
+            cells.push((geo.cell_in_block(key.coord(), i), layer.value(Some(&stats))));
+        }
+    }
+    cells.sort_unstable_by_key(|(c, _)| *c);
+    cells
 }
 
 /// Green where P > 0.5, red elsewhere.
