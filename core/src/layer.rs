@@ -6,8 +6,9 @@
 
 use crate::compat::Compat;
 use crate::error::Result;
+use crate::geometry::BlockKey;
 use crate::geometry::Geometry;
-use crate::grid::{CellStats, LayerGrid};
+use crate::grid::{BlockStats, CellStats, LayerGrid};
 use crate::integrate::{Evidence, IntegrateReport, PlanCache, Support};
 use crate::kernel::KernelTable;
 use crate::prepare::{PrepareParams, PreparedScan};
@@ -98,6 +99,36 @@ impl<'a> LayerView<'a> {
         let cell = self.geometry.cell_of_f32(p).ok()?;
         let (block, local) = self.geometry.locate(cell);
         self.grid.cell(block.key(), local)
+    }
+
+    /// A reader for a run of nearby points (a scan's voxel order), which looks
+    /// a block up once for all its points in a row.
+    pub fn reader(&self) -> NearbyReader<'_, 'a> {
+        NearbyReader { view: self, last: None }
+    }
+}
+
+/// [`LayerView::stats_at`] with the last block remembered.
+pub struct NearbyReader<'v, 'a> {
+    view: &'v LayerView<'a>,
+    last: Option<(BlockKey, Option<BlockStats<'a>>)>,
+}
+
+impl NearbyReader<'_, '_> {
+    /// Statistics of the cell containing `p`, if its block is allocated.
+    pub fn stats_at(&mut self, p: [f32; 3]) -> Option<CellStats> {
+        let cell = self.view.geometry.cell_of_f32(p).ok()?;
+        let (block, local) = self.view.geometry.locate(cell);
+        let key = block.key();
+        let block = match self.last {
+            Some((k, b)) if k == key => b,
+            _ => {
+                let b = self.view.grid.block(key);
+                self.last = Some((key, b));
+                b
+            }
+        };
+        block.map(|b| b.cell(local))
     }
 }
 

@@ -17,10 +17,9 @@ use rayon::prelude::*;
 use crate::params::{Coupling, Source};
 use crate::pseudo::{beta_mode, measurement, semantic_beta};
 
-/// Probability of "traversable" that a posterior-reading source gives at `p`, if its cell is usable.
-fn source_probability(source: &Source, view: &LayerView, p: [f32; 3]) -> Option<f32> {
-    let stats = view.stats_at(p)?;
-    let stats = stats.as_slice();
+/// Probability of "traversable" that a posterior-reading source gives from a
+/// cell's statistics in `view`'s layer, if the cell is usable.
+fn source_probability(source: &Source, view: &LayerView, stats: &[f32]) -> Option<f32> {
     match (source, view.layer.posterior(stats)) {
         (Source::Semantic { traversable, untraversable, .. }, Posterior::Categorical { evidence, prior }) => {
             // Only cells the semantic layer calls OCCUPIED carry class information.
@@ -39,6 +38,9 @@ fn source_probability(source: &Source, view: &LayerView, p: [f32; 3]) -> Option<
         _ => None,
     }
 }
+
+/// Hits per run that share block readers (in voxel order, neighbours mostly share blocks).
+const READ_CHUNK: usize = 512;
 
 fn coupling_of(source: &Source) -> Coupling {
     match source {
@@ -72,24 +74,29 @@ pub fn fold_exact(
     let readers: Vec<Option<&LayerView>> =
         sources.iter().map(|s| if matches!(s, Source::Network) { None } else { views.next() }).collect();
     let base = stream_id(name);
+    let readers = &readers;
     let measured: Vec<Option<([f32; 3], f32, f32)>> = hits
-        .par_iter()
-        .map(|&i| {
-            let p = scan.hits.positions[i];
-            let (mut y, mut n) = (0.0f32, 0.0f32);
-            for (s, (source, view)) in sources.iter().zip(&readers).enumerate() {
-                let prob = match (source, view) {
-                    (Source::Network, _) => network.map(|t| t[i]).filter(|v| v.is_finite()),
-                    (_, Some(v)) => source_probability(source, v, p),
-                    _ => None,
-                };
-                if let Some(prob) = prob {
-                    let sample = coupling_of(source) == Coupling::Sample && !matches!(source, Source::Network);
-                    y += measurement(prob, sample, ctx.seed, base ^ s as u64, scan.sequence, i as u64);
-                    n += 1.0;
+        .par_chunks(READ_CHUNK)
+        .flat_map_iter(|chunk| {
+            // One reader per source over this run of neighbouring hits.
+            let mut near: Vec<_> = readers.iter().map(|v| v.map(|v| v.reader())).collect();
+            chunk.iter().map(move |&i| {
+                let p = scan.hits.positions[i];
+                let (mut y, mut n) = (0.0f32, 0.0f32);
+                for (s, ((source, view), reader)) in sources.iter().zip(readers).zip(&mut near).enumerate() {
+                    let prob = match (source, view, reader) {
+                        (Source::Network, _, _) => network.map(|t| t[i]).filter(|v| v.is_finite()),
+                        (_, Some(v), Some(r)) => r.stats_at(p).and_then(|stats| source_probability(source, v, &stats)),
+                        _ => None,
+                    };
+                    if let Some(prob) = prob {
+                        let sample = coupling_of(source) == Coupling::Sample && !matches!(source, Source::Network);
+                        y += measurement(prob, sample, ctx.seed, base ^ s as u64, scan.sequence, i as u64);
+                        n += 1.0;
+                    }
                 }
-            }
-            (n > 0.0).then_some((p, y, n))
+                (n > 0.0).then_some((p, y, n))
+            })
         })
         .collect();
     let (mut positions, mut ys, mut ns) = (Vec::new(), Vec::new(), Vec::new());
@@ -147,7 +154,7 @@ pub fn fold_la3dm(
                     .par_iter()
                     .enumerate()
                     .map(|(j, &p)| {
-                        source_probability(source, view, p).map(|prob| {
+                        view.stats_at(p).and_then(|stats| source_probability(source, view, &stats)).map(|prob| {
                             (
                                 p,
                                 measurement(
