@@ -255,29 +255,35 @@ impl Plan {
         }
         let pair_count: usize = chunks.iter().map(|c| c.pairs.len()).sum();
 
-        // 3. Counting sort by slot; stable, so each block sees its points in index order.
+        // 3. Counting sort by slot; stable, so each block sees its points in index
+        //    order. It is serial; the points' lattice reach is computed beside it.
         let blocks = grid.len();
-        let mut start = vec![0u32; blocks + 1];
-        for &(s, _) in chunks.iter().flat_map(|c| &c.pairs) {
-            start[s as usize + 1] += 1;
-        }
-        for i in 0..blocks {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut order = vec![0u32; pair_count];
-        for &(s, i) in chunks.iter().flat_map(|c| &c.pairs) {
-            order[fill[s as usize] as usize] = i;
-            fill[s as usize] += 1;
-        }
+        let group = || {
+            let mut start = vec![0u32; blocks + 1];
+            for &(s, _) in chunks.iter().flat_map(|c| &c.pairs) {
+                start[s as usize + 1] += 1;
+            }
+            for i in 0..blocks {
+                start[i + 1] += start[i];
+            }
+            let mut fill = start.clone();
+            let mut order = vec![0u32; pair_count];
+            for &(s, i) in chunks.iter().flat_map(|c| &c.pairs) {
+                order[fill[s as usize] as usize] = i;
+                fill[s as usize] += 1;
+            }
+            (start, order)
+        };
+        let reach_of = || {
+            positions.par_iter().map(|p| std::array::from_fn(|a| reach.cell_range(p[a], reach.radius_cells))).collect()
+        };
+        let ((start, order), reach_ranges) = rayon::join(group, reach_of);
         drop(chunks);
         let slots: Vec<u32> = (0..blocks as u32).filter(|&s| start[s as usize + 1] > start[s as usize]).collect();
         let mut group_start = Vec::with_capacity(slots.len() + 1);
         group_start.push(0);
         group_start.extend(slots.iter().map(|&s| start[s as usize + 1]));
 
-        let reach_ranges =
-            positions.par_iter().map(|p| std::array::from_fn(|a| reach.cell_range(p[a], reach.radius_cells))).collect();
         Plan {
             support,
             positions: positions.to_vec(),
