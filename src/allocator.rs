@@ -2,10 +2,10 @@
 //!
 //! Each scan allocates and frees tens of megabytes of temporaries. glibc's
 //! defaults hand large buffers back to the kernel (`munmap`, heap trimming) and
-//! take them again on the next scan, one zeroed page fault per 4 KiB: about a
-//! sixth of a SemanticKITTI scan's time. Keeping freed memory in the heap for
-//! the next scan removes 85 % of those faults (35k → 5k over 10 scans); peak
-//! RSS is unchanged.
+//! take them again on the next scan, one zeroed page fault per 4 KiB. Keeping
+//! freed memory in the heap for the next scan removes most of those faults
+//! (35k → 5k minor faults over the 10 SemanticKITTI scans of `mlmap bench`);
+//! peak RSS stayed at about 100 MB.
 
 use std::sync::Once;
 

@@ -8,7 +8,7 @@
 //!
 //! Blocks live in large zeroed arenas, advised to use huge pages where the OS
 //! has them: a map grows by a few page faults per arena instead of one per
-//! 4 KiB, and the fold's scattered block accesses miss the TLB less.
+//! 4 KiB.
 
 use memmap2::MmapMut;
 use rustc_hash::FxHashMap;

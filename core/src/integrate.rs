@@ -180,11 +180,7 @@ pub fn integrate<const T: usize, E>(
 where
     E: Fn(usize) -> Evidence<T> + Sync,
 {
-    let before = grid.len();
-    let plan = Plan::new(grid, geometry, table, support, positions);
-    let mut report = plan.fold(grid, geometry, table, evidence);
-    report.blocks_created = grid.len() - before;
-    report
+    PlanCache::default().integrate(grid, geometry, table, support, positions, evidence)
 }
 
 /// The part of an integration that depends only on the training points: the
@@ -403,9 +399,8 @@ impl PlanCache {
             self.plans.lock().expect("plan cache").push(plan.clone());
             plan
         });
-        let mut report = plan.fold(grid, geometry, table, evidence);
-        report.blocks_created = grid.len() - before;
-        report
+        // The new plan may have allocated blocks too.
+        IntegrateReport { blocks_created: grid.len() - before, ..plan.fold(grid, geometry, table, evidence) }
     }
 }
 

@@ -121,17 +121,6 @@ impl KernelTable {
         }
     }
 
-    /// `k` at squared distance `d2`, without a data-dependent branch in the
-    /// table form (the sphere boundary is unpredictable in the inner loops):
-    /// beyond the support the clamped index reads the trailing zeros.
-    #[inline(always)]
-    pub fn weight(&self, d2: f32) -> f32 {
-        match &self.direct {
-            Some(k) => k.weight_la3dm_sq(d2),
-            None => self.interpolate(d2),
-        }
-    }
-
     /// The la3dm kernel, when this table reproduces it (evaluated directly, not interpolated).
     pub fn direct(&self) -> Option<&SparseKernel> {
         self.direct.as_ref()
@@ -237,11 +226,11 @@ mod tests {
             assert_eq!(t.at_sq((ell * ell) as f32), 0.0);
             assert_eq!(t.at_sq(f32::NAN), 0.0);
             for d2 in [(ell * ell) as f32, 4.0 * (ell * ell) as f32, 1e30, f32::INFINITY] {
-                assert_eq!(t.weight(d2), 0.0, "{d2}");
+                assert_eq!(t.interpolate(d2), 0.0, "{d2}");
             }
             for i in 0..1000 {
                 let d2 = (ell * ell) as f32 * i as f32 / 1000.0;
-                assert_eq!(t.weight(d2), t.at_sq(d2));
+                assert_eq!(t.interpolate(d2), t.at_sq(d2));
             }
         }
     }

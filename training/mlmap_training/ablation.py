@@ -34,6 +34,7 @@ from . import IGNORE_INDEX, IMAGENET_MEAN, IMAGENET_STD
 from .data import FolderDataset
 from .metrics import ConfusionMeter, delta_mtl
 from .model import ModelConfig, SegmentationModel
+from .report import write_report
 from .train import TrainConfig, evaluate, save_checkpoint, seed_everything, train
 
 ROWS = [  # (name, paper setting, variant, freeze_shared)
@@ -157,12 +158,7 @@ def main(argv=None) -> int:
         v = evaluate_onnx(path, val_ds, tasks)
         res["references"].append({"setting": f"`{os.path.basename(path)}`", "onnx": path, "val_miou": v,
                                   "delta_mtl_pct": 100.0 * delta_mtl(v, stl)})
-    with open(os.path.join(a.out, "ablation.json"), "w") as f:
-        json.dump(res, f, indent=2)
-    table = markdown_table(res)
-    with open(os.path.join(a.out, "ablation.md"), "w") as f:
-        f.write(table)
-    print(table)
+    write_report(a.out, "ablation", res, markdown_table(res))
     return 0
 
 

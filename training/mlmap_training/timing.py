@@ -17,7 +17,6 @@ writes ``DIR/*.onnx``, ``DIR/timing.json`` and ``DIR/timing.md``.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 from typing import Callable, Dict, List, Sequence, Tuple
@@ -28,6 +27,7 @@ import torch
 from . import DEFAULT_TASKS
 from .export import export_onnx, output_names, parity_check
 from .model import ModelConfig, SegmentationModel
+from .report import write_report
 from .train import seed_everything
 
 
@@ -123,12 +123,7 @@ def main(argv=None) -> int:
     import onnxruntime
 
     res["onnxruntime"] = onnxruntime.__version__
-    with open(os.path.join(a.out, "timing.json"), "w") as f:
-        json.dump(res, f, indent=2)
-    table = markdown_table(rows)
-    with open(os.path.join(a.out, "timing.md"), "w") as f:
-        f.write(table)
-    print(table)
+    write_report(a.out, "timing", res, markdown_table(rows))
     return 0
 
 
