@@ -83,8 +83,8 @@ fn write_block(out: &mut Vec<u8>, block: BlockStats, channels: usize) {
     }
 }
 
-fn read_block(r: &mut Reader, data: &mut [f32], channels: usize, layer: &str) -> Result<()> {
-    let cells = data.len() / channels;
+fn read_block(r: &mut Reader, grid: &mut LayerGrid, slot: u32, layer: &str) -> Result<()> {
+    let (cells, channels) = (grid.cells_per_block(), grid.channels());
     let what = format!("block of layer `{layer}`");
     let cell_mask = r.take(cells.div_ceil(8), &what)?.to_vec();
     for i in 0..cells {
@@ -95,7 +95,7 @@ fn read_block(r: &mut Reader, data: &mut [f32], channels: usize, layer: &str) ->
         for j in 0..channels {
             if bit(&m, j) {
                 let v = r.take(4, &what)?;
-                data[j * cells + i] = f32::from_le_bytes(v.try_into().expect("4 bytes"));
+                grid.plane_mut(slot, j)[i] = f32::from_le_bytes(v.try_into().expect("4 bytes"));
             }
         }
     }
@@ -223,7 +223,7 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<MapFile> {
         for _ in 0..l.blocks {
             let key = BlockKey(u64::from_le_bytes(r.take(8, "block key")?.try_into().expect("8 bytes")));
             let slot = g.slot_or_insert(key);
-            read_block(&mut r, g.slot_data_mut(slot), l.channels, &l.name)?;
+            read_block(&mut r, &mut g, slot, &l.name)?;
         }
         grids.push(g);
     }

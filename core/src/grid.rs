@@ -1,12 +1,13 @@
-//! Block storage of one layer: a hash map of blocks, each a dense array of
-//! `channels × cells_per_block` sufficient statistics (no per-cell allocation).
+//! Block storage of one layer: a hash map of blocks; a block's statistics are
+//! `channels` planes of `cells_per_block` values (no per-cell allocation).
 //!
-//! A block is channel-major: channel `c` of all its cells is one contiguous
-//! plane. A scan usually brings a block only a few classes, so its update
-//! touches a few planes rather than every cell's whole record, and four cells
-//! of a row are one vector. A cell's statistics are gathered on read.
+//! Planes are allocated only for the channels a block has received evidence
+//! for; an absent plane reads as zeros. A scan usually brings a block two or
+//! three of the twenty classes of a semantic layer, so the map holds a few
+//! planes per block, not all of them, and four cells of a plane's row are one
+//! vector. A cell's statistics are gathered on read.
 //!
-//! Blocks live in large zeroed arenas, advised to use huge pages where the OS
+//! Planes live in large zeroed arenas, advised to use huge pages where the OS
 //! has them: a map grows by a few page faults per arena instead of one per
 //! 4 KiB.
 
@@ -20,7 +21,10 @@ use crate::geometry::BlockKey;
 const ARENA_BYTES: usize = 4 << 20;
 const HUGE_PAGE: usize = 2 << 20;
 
-/// One zeroed anonymous mapping holding `blocks_per_arena` blocks.
+/// A block's channel without a plane: its statistics are all zero.
+const NO_PLANE: u32 = u32::MAX;
+
+/// One zeroed anonymous mapping holding `planes_per_arena` planes.
 struct Arena(MmapMut);
 
 impl Arena {
@@ -47,55 +51,69 @@ impl Arena {
 pub type CellStats = SmallVec<[f32; 24]>;
 
 /// Read access to one block's statistics.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy)]
 pub struct BlockStats<'a> {
-    data: &'a [f32],
-    cells: usize,
+    grid: &'a LayerGrid,
+    /// Plane id per channel.
+    planes: &'a [u32],
+}
+
+impl std::fmt::Debug for BlockStats<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BlockStats").field("planes", &self.planes).finish()
+    }
 }
 
 impl<'a> BlockStats<'a> {
     pub fn channels(&self) -> usize {
-        self.data.len() / self.cells
+        self.planes.len()
     }
 
     /// Channel `channel` of cell `cell`.
     #[inline]
     pub fn get(&self, cell: usize, channel: usize) -> f32 {
-        self.data[channel * self.cells + cell]
+        self.plane(channel)[cell]
     }
 
     /// All channels of one cell.
     pub fn cell(&self, cell: usize) -> CellStats {
-        self.data.iter().skip(cell).step_by(self.cells).copied().collect()
+        (0..self.planes.len()).map(|c| self.get(cell, c)).collect()
     }
 
     /// Every cell's statistics, by linear index.
     pub fn cells(&self) -> impl Iterator<Item = CellStats> + 'a {
         let b = *self;
-        (0..self.cells).map(move |i| b.cell(i))
+        (0..self.grid.cells_per_block).map(move |i| b.cell(i))
     }
 
-    /// One channel of every cell.
+    /// One channel of every cell (zeros if the block has no evidence for it).
+    #[inline]
     pub fn plane(&self, channel: usize) -> &'a [f32] {
-        &self.data[channel * self.cells..(channel + 1) * self.cells]
+        match self.planes[channel] {
+            NO_PLANE => &self.grid.zeros,
+            p => self.grid.plane_data(p),
+        }
     }
 
-    /// The raw channel-major values.
-    pub fn raw(&self) -> &'a [f32] {
-        self.data
+    /// Whether the block holds a plane for `channel` (else it reads as zeros).
+    pub fn has_plane(&self, channel: usize) -> bool {
+        self.planes[channel] != NO_PLANE
     }
 }
 
 /// The statistics of one layer over all its blocks.
-///
-/// Channel `c` of cell `i` of a block is `data[c·cells_per_block + i]`.
 pub struct LayerGrid {
     channels: usize,
     cells_per_block: usize,
     index: FxHashMap<BlockKey, u32>,
     keys: Vec<BlockKey>,
+    /// Plane id of channel `c` of slot `s` at `s·channels + c`, or [`NO_PLANE`].
+    /// Each id appears once: planes are never shared.
+    plane_of: Vec<u32>,
     arenas: Vec<Arena>,
-    blocks_per_arena: usize,
+    planes_per_arena: usize,
+    plane_count: usize,
+    zeros: Box<[f32]>,
 }
 
 impl std::fmt::Debug for LayerGrid {
@@ -104,20 +122,24 @@ impl std::fmt::Debug for LayerGrid {
             .field("channels", &self.channels)
             .field("cells_per_block", &self.cells_per_block)
             .field("blocks", &self.keys.len())
+            .field("planes", &self.plane_count)
             .finish()
     }
 }
 
 impl LayerGrid {
     pub fn new(channels: usize, cells_per_block: usize) -> Self {
-        let block_bytes = (channels * cells_per_block * 4).max(4);
+        let plane_bytes = (cells_per_block * 4).max(4);
         LayerGrid {
             channels,
             cells_per_block,
             index: FxHashMap::default(),
             keys: Vec::new(),
+            plane_of: Vec::new(),
             arenas: Vec::new(),
-            blocks_per_arena: (ARENA_BYTES / block_bytes).max(1),
+            planes_per_arena: (ARENA_BYTES / plane_bytes).max(1),
+            plane_count: 0,
+            zeros: vec![0.0; cells_per_block].into_boxed_slice(),
         }
     }
 
@@ -129,12 +151,8 @@ impl LayerGrid {
         self.cells_per_block
     }
 
-    fn block_len(&self) -> usize {
-        self.cells_per_block * self.channels
-    }
-
     fn arena_bytes(&self) -> usize {
-        (self.blocks_per_arena * self.block_len() * 4).next_multiple_of(HUGE_PAGE)
+        (self.planes_per_arena * self.cells_per_block * 4).next_multiple_of(HUGE_PAGE)
     }
 
     /// Number of allocated blocks.
@@ -146,6 +164,11 @@ impl LayerGrid {
         self.keys.is_empty()
     }
 
+    /// Number of allocated planes over all blocks.
+    pub fn planes(&self) -> usize {
+        self.plane_count
+    }
+
     pub fn contains(&self, key: BlockKey) -> bool {
         self.index.contains_key(&key)
     }
@@ -155,15 +178,22 @@ impl LayerGrid {
         self.index.get(&key).copied()
     }
 
-    fn slot_data(&self, slot: u32) -> &[f32] {
-        let (arena, i) = (slot as usize / self.blocks_per_arena, slot as usize % self.blocks_per_arena);
-        let n = self.block_len();
-        &self.arenas[arena].floats()[i * n..(i + 1) * n]
+    fn plane_data(&self, plane: u32) -> &[f32] {
+        let (arena, i) = (plane as usize / self.planes_per_arena, plane as usize % self.planes_per_arena);
+        &self.arenas[arena].floats()[i * self.cells_per_block..(i + 1) * self.cells_per_block]
+    }
+
+    fn slot_planes(&self, slot: u32) -> &[u32] {
+        &self.plane_of[slot as usize * self.channels..(slot as usize + 1) * self.channels]
+    }
+
+    fn stats_of_slot(&self, slot: u32) -> BlockStats<'_> {
+        BlockStats { grid: self, planes: self.slot_planes(slot) }
     }
 
     /// A block's statistics.
     pub fn block(&self, key: BlockKey) -> Option<BlockStats<'_>> {
-        self.index.get(&key).map(|&s| BlockStats { data: self.slot_data(s), cells: self.cells_per_block })
+        self.index.get(&key).map(|&s| self.stats_of_slot(s))
     }
 
     /// One cell's statistics.
@@ -171,17 +201,15 @@ impl LayerGrid {
         self.block(key).map(|b| b.cell(local))
     }
 
-    /// The slot of a block, allocating a zeroed one if absent.
+    /// The slot of a block, allocating an empty (all-zero) one if absent.
     pub fn slot_or_insert(&mut self, key: BlockKey) -> u32 {
         if let Some(&s) = self.index.get(&key) {
             return s;
         }
         let s = self.keys.len() as u32;
-        if self.keys.len() == self.arenas.len() * self.blocks_per_arena {
-            self.arenas.push(Arena::new(self.arena_bytes()));
-        }
         self.index.insert(key, s);
         self.keys.push(key);
+        self.plane_of.resize(self.plane_of.len() + self.channels, NO_PLANE);
         s
     }
 
@@ -189,37 +217,58 @@ impl LayerGrid {
         self.keys[slot as usize]
     }
 
-    /// A block's channel-major data.
-    pub fn slot_data_mut(&mut self, slot: u32) -> &mut [f32] {
-        let (arena, i) = (slot as usize / self.blocks_per_arena, slot as usize % self.blocks_per_arena);
-        let n = self.block_len();
+    /// The plane id of a block's channel, allocating a zeroed plane if absent.
+    fn plane_or_insert(&mut self, slot: u32, channel: usize) -> u32 {
+        assert!(channel < self.channels, "channel {channel} of a grid with {} channels", self.channels);
+        let at = slot as usize * self.channels + channel;
+        if self.plane_of[at] == NO_PLANE {
+            if self.plane_count == self.arenas.len() * self.planes_per_arena {
+                self.arenas.push(Arena::new(self.arena_bytes()));
+            }
+            self.plane_of[at] = self.plane_count as u32;
+            self.plane_count += 1;
+        }
+        self.plane_of[at]
+    }
+
+    /// One channel of a block's cells, for writing (allocated if absent).
+    pub fn plane_mut(&mut self, slot: u32, channel: usize) -> &mut [f32] {
+        let p = self.plane_or_insert(slot, channel) as usize;
+        let (arena, i) = (p / self.planes_per_arena, p % self.planes_per_arena);
+        let n = self.cells_per_block;
         &mut self.arenas[arena].floats_mut()[i * n..(i + 1) * n]
     }
 
-    /// Mutable channel-major data of the given slots, which must be strictly increasing.
-    pub fn slots_mut(&mut self, slots: &[u32]) -> Vec<&mut [f32]> {
-        debug_assert!(slots.windows(2).all(|w| w[0] < w[1]));
-        let (n, per_arena, len) = (self.block_len(), self.blocks_per_arena, self.keys.len());
-        let blocks = self.arenas.iter_mut().flat_map(|a| a.floats_mut().chunks_exact_mut(n).take(per_arena)).take(len);
-        let mut wanted = slots.iter().peekable();
-        let mut out = Vec::with_capacity(slots.len());
-        for (i, d) in blocks.enumerate() {
-            match wanted.peek() {
-                Some(&&s) if s as usize == i => {
-                    out.push(d);
-                    wanted.next();
-                }
-                Some(_) => {}
-                None => break,
-            }
+    /// Mutable planes for `(slot, channel)` pairs, in that order, allocating
+    /// the missing ones in that order (so plane ids are deterministic).
+    ///
+    /// # Panics
+    /// If a pair is repeated (two mutable views of one plane).
+    pub fn planes_mut(&mut self, pairs: &[(u32, u32)]) -> Vec<&mut [f32]> {
+        let ids: Vec<u32> = pairs.iter().map(|&(s, c)| self.plane_or_insert(s, c as usize)).collect();
+        let mut taken = vec![0u64; self.plane_count.div_ceil(64)];
+        for &p in &ids {
+            let (word, bit) = (p as usize / 64, 1u64 << (p % 64));
+            assert!(taken[word] & bit == 0, "plane {p} requested twice");
+            taken[word] |= bit;
         }
-        out
+        let n = self.cells_per_block;
+        let per_arena = self.planes_per_arena;
+        let bases: Vec<*mut f32> = self.arenas.iter_mut().map(|a| a.floats_mut().as_mut_ptr()).collect();
+        ids.iter()
+            .map(|&p| {
+                let (arena, i) = (p as usize / per_arena, p as usize % per_arena);
+                // SAFETY: plane `p` is `n` floats inside arena `arena` (arenas hold
+                // `per_arena` planes); the ids are distinct (checked above), so the
+                // slices are disjoint; they borrow `self` mutably for their lifetime.
+                unsafe { std::slice::from_raw_parts_mut(bases[arena].add(i * n), n) }
+            })
+            .collect()
     }
 
     /// Blocks in insertion order.
     pub fn iter(&self) -> impl Iterator<Item = (BlockKey, BlockStats<'_>)> {
-        let cells = self.cells_per_block;
-        self.keys.iter().enumerate().map(move |(s, &k)| (k, BlockStats { data: self.slot_data(s as u32), cells }))
+        self.keys.iter().enumerate().map(move |(s, &k)| (k, self.stats_of_slot(s as u32)))
     }
 
     /// Block keys in ascending order (the canonical order of map files).
@@ -234,29 +283,34 @@ impl LayerGrid {
         assert_eq!(self.channels, other.channels);
         assert_eq!(self.cells_per_block, other.cells_per_block);
         for key in other.sorted_keys() {
-            let src = other.block(key).expect("key listed by the grid").raw();
+            let src = other.block(key).expect("key listed by the grid");
             let slot = self.slot_or_insert(key);
-            for (d, s) in self.slot_data_mut(slot).iter_mut().zip(src) {
-                *d += *s;
+            for c in (0..self.channels).filter(|&c| src.has_plane(c)) {
+                for (d, s) in self.plane_mut(slot, c).iter_mut().zip(src.plane(c)) {
+                    *d += *s;
+                }
             }
         }
     }
 
-    /// Bytes held by the allocated blocks' statistics and the index. The last
-    /// arena's unused tail (under 4 MiB per layer) is not counted: it is only
-    /// reserved address space until blocks are placed there.
+    /// Bytes held by the allocated planes, the plane tables and the index. The
+    /// last arena's unused tail (under 4 MiB per layer) is not counted: it is
+    /// only reserved address space until planes are placed there.
     pub fn memory_bytes(&self) -> usize {
         let index = self.index.capacity() * (std::mem::size_of::<(BlockKey, u32)>() + 1);
-        self.keys.capacity() * 8 + self.keys.len() * self.block_len() * 4 + index
+        self.keys.capacity() * 8 + self.plane_of.capacity() * 4 + self.plane_count * self.cells_per_block * 4 + index
     }
 }
 
 impl Clone for LayerGrid {
     fn clone(&self) -> Self {
+        // Same slot order as the original (insertion order).
         let mut copy = LayerGrid::new(self.channels, self.cells_per_block);
-        for (key, data) in self.iter() {
+        for (key, src) in self.iter() {
             let slot = copy.slot_or_insert(key);
-            copy.slot_data_mut(slot).copy_from_slice(data.raw());
+            for c in (0..self.channels).filter(|&c| src.has_plane(c)) {
+                copy.plane_mut(slot, c).copy_from_slice(src.plane(c));
+            }
         }
         copy
     }
@@ -267,33 +321,59 @@ mod tests {
     use super::*;
 
     #[test]
-    fn blocks_are_allocated_once_and_zeroed() {
+    fn blocks_are_allocated_once_and_planes_on_demand() {
         let mut g = LayerGrid::new(3, 8);
         let a = g.slot_or_insert(BlockKey(7));
         let b = g.slot_or_insert(BlockKey(2));
         assert_eq!(g.slot_or_insert(BlockKey(7)), a);
-        assert_eq!(g.len(), 2);
-        // Channel 2 of cell 1: channel-major.
-        g.slot_data_mut(b)[2 * 8 + 1] = 1.5;
+        assert_eq!((g.len(), g.planes()), (2, 0));
+        assert_eq!(g.cell(BlockKey(2), 1).unwrap().as_slice(), &[0.0, 0.0, 0.0]);
+        g.plane_mut(b, 2)[1] = 1.5;
+        assert_eq!(g.planes(), 1);
         assert_eq!(g.cell(BlockKey(2), 1).unwrap().as_slice(), &[0.0, 0.0, 1.5]);
-        assert_eq!(g.block(BlockKey(2)).unwrap().plane(2)[1], 1.5);
+        let block = g.block(BlockKey(2)).unwrap();
+        assert_eq!(block.plane(2)[1], 1.5);
+        assert!(block.has_plane(2) && !block.has_plane(0));
         assert_eq!(g.sorted_keys(), vec![BlockKey(2), BlockKey(7)]);
-        let views = g.slots_mut(&[0, 1]);
-        assert_eq!(views.len(), 2);
+        let planes = g.planes_mut(&[(a, 0), (b, 2)]);
+        assert_eq!(planes.len(), 2);
+        assert_eq!(planes[1][1], 1.5);
+        assert_eq!(g.planes(), 2);
+    }
+
+    #[test]
+    #[should_panic(expected = "requested twice")]
+    fn one_plane_is_never_lent_twice() {
+        let mut g = LayerGrid::new(2, 8);
+        let s = g.slot_or_insert(BlockKey(1));
+        g.planes_mut(&[(s, 1), (s, 1)]);
+    }
+
+    #[test]
+    fn planes_span_several_arenas() {
+        // 4 MiB arenas of 1 MiB planes: the fifth plane opens a second arena.
+        let cells = 1 << 18;
+        let mut g = LayerGrid::new(1, cells);
+        let pairs: Vec<(u32, u32)> = (0..5).map(|k| (g.slot_or_insert(BlockKey(k)), 0)).collect();
+        for (i, p) in g.planes_mut(&pairs).into_iter().enumerate() {
+            p[cells - 1] = i as f32;
+        }
+        assert_eq!(g.cell(BlockKey(4), cells - 1).unwrap()[0], 4.0);
+        assert_eq!(g.clone().cell(BlockKey(3), cells - 1).unwrap()[0], 3.0);
     }
 
     #[test]
     fn grids_add_cellwise() {
         let mut a = LayerGrid::new(1, 2);
         let s = a.slot_or_insert(BlockKey(1));
-        a.slot_data_mut(s)[0] = 1.0;
+        a.plane_mut(s, 0)[0] = 1.0;
         let mut b = LayerGrid::new(1, 2);
         let s = b.slot_or_insert(BlockKey(1));
-        b.slot_data_mut(s)[0] = 2.0;
+        b.plane_mut(s, 0)[0] = 2.0;
         let s = b.slot_or_insert(BlockKey(9));
-        b.slot_data_mut(s)[1] = 4.0;
+        b.plane_mut(s, 0)[1] = 4.0;
         a.add(&b);
-        assert_eq!(a.block(BlockKey(1)).unwrap().raw(), &[3.0, 0.0]);
-        assert_eq!(a.block(BlockKey(9)).unwrap().raw(), &[0.0, 4.0]);
+        assert_eq!(a.block(BlockKey(1)).unwrap().plane(0), &[3.0, 0.0]);
+        assert_eq!(a.block(BlockKey(9)).unwrap().plane(0), &[0.0, 4.0]);
     }
 }

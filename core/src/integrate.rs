@@ -6,6 +6,7 @@
 //! any number of threads.
 
 use rayon::prelude::*;
+use smallvec::SmallVec;
 
 use crate::geometry::{floor_i64, BlockCoord, BlockKey, Geometry};
 use crate::grid::LayerGrid;
@@ -298,7 +299,8 @@ impl Plan {
     }
 
     /// Folds the planned points' evidence into `grid`, allocating the planned
-    /// blocks it lacks (in key order). Each block is folded by one task.
+    /// blocks it lacks (in key order) and the planes their points name. Each
+    /// block is folded by one task.
     pub fn fold<const T: usize, E>(
         &self,
         grid: &mut LayerGrid,
@@ -319,19 +321,41 @@ impl Plan {
         let mut work: Vec<(u32, usize)> =
             self.keys.iter().enumerate().map(|(b, k)| (grid.slot(*k).expect("allocated above"), b)).collect();
         work.sort_unstable();
-        let slots: Vec<u32> = work.iter().map(|w| w.0).collect();
-        let views = grid.slots_mut(&slots);
-        let reach = Reach::new(geometry, table);
-        let cells = geometry.cells_per_block();
-        let mut jobs: Vec<(usize, &mut [f32])> = work.iter().map(|w| w.1).zip(views).collect();
+        let terms: Vec<Evidence<T>> = (0..self.positions.len()).into_par_iter().map(&evidence).collect();
         let points_of = |b: usize| &self.order[self.start[b] as usize..self.start[b + 1] as usize];
+        let channels: Vec<Channels> = work
+            .par_iter()
+            .map(|&(_, b)| {
+                let mut named = Channels::new();
+                for &i in points_of(b) {
+                    for (c, _) in terms[i as usize] {
+                        if !named.contains(&(c as u32)) {
+                            named.push(c as u32);
+                        }
+                    }
+                }
+                named.sort_unstable();
+                named
+            })
+            .collect();
+        let pairs: Vec<(u32, u32)> =
+            work.iter().zip(&channels).flat_map(|(&(slot, _), named)| named.iter().map(move |&c| (slot, c))).collect();
+        let mut planes = grid.planes_mut(&pairs);
+        let mut jobs: Vec<BlockJob> = Vec::with_capacity(work.len());
+        let mut rest: &mut [&mut [f32]] = &mut planes;
+        for (&(_, block), channels) in work.iter().zip(&channels) {
+            let (planes, tail) = std::mem::take(&mut rest).split_at_mut(channels.len());
+            jobs.push(BlockJob { block, channels, planes });
+            rest = tail;
+        }
+        let reach = Reach::new(geometry, table);
         jobs.par_chunks_mut(FOLD_CHUNK).for_each(|chunk| {
             for j in 0..chunk.len() {
-                if let Some((next, data)) = chunk.get(j + 1) {
-                    prefetch_planes(data, cells, points_of(*next), &evidence);
+                if let Some(next) = chunk.get(j + 1) {
+                    prefetch_planes(next.planes);
                 }
-                let (b, data) = &mut chunk[j];
-                self.fold_block(*b, data, points_of(*b), &reach, table, &evidence);
+                let job = &mut chunk[j];
+                self.fold_block(job, points_of(job.block), &reach, table, &terms);
             }
         });
         IntegrateReport {
@@ -341,31 +365,39 @@ impl Plan {
         }
     }
 
-    /// Folds planned block `b`'s points into its channel-major `data`.
+    /// Folds planned block `job.block`'s points into its planes.
     fn fold_block<const T: usize>(
         &self,
-        b: usize,
-        data: &mut [f32],
+        job: &mut BlockJob,
         points: &[u32],
         reach: &Reach,
         table: &KernelTable,
-        evidence: &(impl Fn(usize) -> Evidence<T> + Sync),
+        terms: &[Evidence<T>],
     ) {
         let fold = Fold {
             reach,
-            block: self.keys[b].coord(),
-            cells: reach.geometry.cells_per_block(),
+            block: self.keys[job.block].coord(),
             positions: &self.positions,
             reach_ranges: &self.reach_ranges,
         };
         match table.direct() {
             Some(kernel) => {
                 let weight = |d2| kernel.weight_la3dm_sq(d2);
-                fold.run(data, points, evidence, weight, |d2: [f32; 4]| d2.map(weight))
+                fold.run(job, points, terms, weight, |d2: [f32; 4]| d2.map(weight))
             }
-            None => fold.run(data, points, evidence, |d2| table.interpolate(d2), |d2| table.interpolate4(d2)),
+            None => fold.run(job, points, terms, |d2| table.interpolate(d2), |d2| table.interpolate4(d2)),
         }
     }
+}
+
+/// The channels a block's points name, ascending; a block usually gets a few.
+type Channels = SmallVec<[u32; 4]>;
+
+/// One block's share of a fold: its planes for the channels its points name.
+struct BlockJob<'g, 'c> {
+    block: usize,
+    channels: &'c Channels,
+    planes: &'g mut [&'g mut [f32]],
 }
 
 /// The plans made while one scan is folded, for the layers that come after.
@@ -408,30 +440,12 @@ impl PlanCache {
 /// statistics can be fetched while the current one is folded.
 const FOLD_CHUNK: usize = 16;
 
-/// Asks the cache for the planes of `data` (a channel-major block) that the
-/// points' evidence will add to: the map is far larger than the caches, and a
-/// block is usually a few planes of many.
-fn prefetch_planes<const T: usize>(
-    data: &[f32],
-    cells: usize,
-    points: &[u32],
-    evidence: &impl Fn(usize) -> Evidence<T>,
-) {
-    let mut seen = 0u64;
-    for &i in points {
-        for (channel, _) in evidence(i as usize) {
-            let bit = 1u64 << (channel % 64);
-            if seen & bit == 0 {
-                seen |= bit;
-                #[cfg(target_arch = "x86_64")]
-                for line in data[channel * cells..(channel + 1) * cells].chunks(16) {
-                    // SAFETY: a prefetch is only a hint and reads nothing; the address is inside `data`.
-                    unsafe {
-                        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(line.as_ptr().cast())
-                    };
-                }
-            }
-        }
+/// Asks the cache for a block's planes: the map is far larger than the caches.
+fn prefetch_planes(planes: &[&mut [f32]]) {
+    #[cfg(target_arch = "x86_64")]
+    for line in planes.iter().flat_map(|p| p.chunks(16)) {
+        // SAFETY: a prefetch is only a hint and reads nothing; the address is inside a plane.
+        unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(line.as_ptr().cast()) };
     }
 }
 
@@ -477,20 +491,19 @@ impl SlotCache {
 struct Fold<'a> {
     reach: &'a Reach<'a>,
     block: BlockCoord,
-    cells: usize,
     positions: &'a [[f32; 3]],
     reach_ranges: &'a [[(i32, i32); 3]],
 }
 
 impl Fold<'_> {
-    /// Adds the evidence of `points` to the block's channel-major `data`; `weight(d²)` is the kernel,
-    /// chosen once per block rather than per cell, and `weight_row` the same for
-    /// a whole row.
+    /// Adds the evidence of `points` to the job's planes; `weight(d²)` is the
+    /// kernel, chosen once per block rather than per cell, and `weight_row` the
+    /// same for a whole row.
     fn run<const T: usize>(
         &self,
-        data: &mut [f32],
+        job: &mut BlockJob,
         points: &[u32],
-        evidence: &impl Fn(usize) -> Evidence<T>,
+        terms: &[Evidence<T>],
         weight: impl Fn(f32) -> f32,
         weight_row: impl Fn([f32; WHOLE_ROW]) -> [f32; WHOLE_ROW],
     ) {
@@ -505,7 +518,6 @@ impl Fold<'_> {
             }
         }
         let ell_sq = self.reach.table.support_sq();
-        let cells = self.cells;
         // Squared offsets from the point to the block's cell centres, per axis.
         let mut sq = [[0f32; MAX_N]; 3];
         for &i in points {
@@ -530,7 +542,8 @@ impl Fold<'_> {
                     sq[a][l] = d * d;
                 }
             }
-            let terms = evidence(i);
+            // Each term's plane among the job's (its channels are the points' channels).
+            let terms = terms[i].map(|(c, v)| (job.channels.iter().position(|&n| n as usize == c).expect("named"), v));
             let [(xl, xh), (yl, yh), (zl, zh)] = range;
             for lz in zl..zh {
                 let z2 = sq[2][lz];
@@ -549,8 +562,8 @@ impl Fold<'_> {
                     if nu == WHOLE_ROW {
                         let sqx: &[f32; WHOLE_ROW] = sq[0][..WHOLE_ROW].try_into().expect("one row");
                         let k = weight_row(std::array::from_fn(|l| zy + sqx[l]));
-                        for (channel, value) in terms {
-                            let sums = &mut data[channel * cells + row..][..WHOLE_ROW];
+                        for (plane, value) in terms {
+                            let sums = &mut job.planes[plane][row..][..WHOLE_ROW];
                             for l in 0..WHOLE_ROW {
                                 sums[l] += k[l] * value;
                             }
@@ -558,8 +571,8 @@ impl Fold<'_> {
                     } else {
                         for lx in xl..xh {
                             let k = weight(zy + sq[0][lx]);
-                            for (channel, value) in terms {
-                                data[channel * cells + row + lx] += k * value;
+                            for (plane, value) in terms {
+                                job.planes[plane][row + lx] += k * value;
                             }
                         }
                     }

@@ -35,7 +35,7 @@ fn assert_same_maps(a: &Map, b: &Map) {
         for k in keys {
             let (x, y) = (g1.block(k).unwrap(), g2.block(k).unwrap());
             assert!(
-                x.raw().iter().zip(y.raw()).all(|(p, q)| p.to_bits() == q.to_bits()),
+                x.cells().flatten().zip(y.cells().flatten()).all(|(p, q)| p.to_bits() == q.to_bits()),
                 "layer {}: block differs",
                 l1.name()
             );
