@@ -60,8 +60,13 @@ pub fn timing(ms: &[f64]) -> Timing {
 /// Maps every scan, reading each just before its insertion (one scan in memory at a time).
 pub fn bench(map: &mut Map, source: &dyn ScanSource, on_scan: impl Fn(usize)) -> Result<BenchResult> {
     let mut ms = Vec::with_capacity(source.len());
+    // Stages by name, in order of first appearance: preparation, each layer's
+    // evidence, each fold (one pass of the kernel, shared by the layers it names).
     let mut stages: Vec<(String, Vec<f64>)> = vec![("prepare".into(), Vec::new())];
-    stages.extend(map.layer_names().into_iter().map(|n| (n, Vec::new())));
+    let mut record = |name: String, ms: f64| match stages.iter_mut().find(|(n, _)| *n == name) {
+        Some((_, v)) => v.push(ms),
+        None => stages.push((name, vec![ms])),
+    };
     for i in 0..source.len() {
         let scan = source.scan(i)?;
         let t = Instant::now();
@@ -70,9 +75,12 @@ pub fn bench(map: &mut Map, source: &dyn ScanSource, on_scan: impl Fn(usize)) ->
         let prepare_ms = t.elapsed().as_secs_f64() * 1e3;
         let report = map.insert_prepared(&prepared)?;
         ms.push(t.elapsed().as_secs_f64() * 1e3);
-        stages[0].1.push(prepare_ms);
-        for (stage, layer) in stages[1..].iter_mut().zip(&report.layers) {
-            stage.1.push(layer.ms);
+        record("prepare".into(), prepare_ms);
+        for layer in &report.layers {
+            record(layer.name.clone(), layer.ms);
+        }
+        for fold in &report.folds {
+            record(format!("fold {}", fold.layers.join("+")), fold.ms);
         }
         drop(scan);
         on_scan(i);

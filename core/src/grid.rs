@@ -77,7 +77,13 @@ impl<'a> BlockStats<'a> {
 
     /// All channels of one cell.
     pub fn cell(&self, cell: usize) -> CellStats {
-        (0..self.planes.len()).map(|c| self.get(cell, c)).collect()
+        let mut stats = CellStats::from_elem(0.0, self.planes.len());
+        for (s, &p) in stats.iter_mut().zip(self.planes) {
+            if p != NO_PLANE {
+                *s = self.grid.plane_data(p)[cell];
+            }
+        }
+        stats
     }
 
     /// Every cell's statistics, by linear index.

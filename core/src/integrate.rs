@@ -165,11 +165,78 @@ impl<'a> Reach<'a> {
 /// point reaches gets `stats[channel] += k·value` for each term.
 pub type Evidence<const T: usize> = [(usize, f32); T];
 
-/// Accumulates kernel-weighted evidence of `positions` into `grid`.
-///
-/// `evidence(point_index)` gives the point's terms; cells see their points in
-/// increasing index order. `k` is 0 for candidate cells outside the support,
-/// so values must be finite: adding `0·value` is then exact.
+/// One layer's training points and their evidence, to be folded into its grid.
+pub struct FoldRequest {
+    support: Support,
+    positions: Vec<[f32; 3]>,
+    /// Terms per point.
+    stride: usize,
+    /// Point `i`'s terms are `terms[i·stride..(i + 1)·stride]`.
+    terms: Vec<(u32, f32)>,
+}
+
+impl FoldRequest {
+    /// Evaluates `evidence` once per point. `k` is 0 for candidate cells outside
+    /// the support, so values must be finite: adding `0·value` is then exact.
+    pub fn new<const T: usize, E>(support: Support, positions: Vec<[f32; 3]>, evidence: E) -> Self
+    where
+        E: Fn(usize) -> Evidence<T> + Sync,
+    {
+        let terms: Vec<[(u32, f32); T]> =
+            (0..positions.len()).into_par_iter().map(|i| evidence(i).map(|(c, v)| (c as u32, v))).collect();
+        FoldRequest { support, positions, stride: T, terms: terms.into_flattened() }
+    }
+
+    pub fn support(&self) -> Support {
+        self.support
+    }
+
+    pub fn positions(&self) -> &[[f32; 3]] {
+        &self.positions
+    }
+
+    fn terms_of(&self, point: usize) -> &[(u32, f32)] {
+        &self.terms[point * self.stride..(point + 1) * self.stride]
+    }
+
+    /// Whether `other` folds exactly the same points with the same support.
+    pub fn same_points(&self, other: &FoldRequest) -> bool {
+        self.support == other.support && same_positions(&self.positions, &other.positions)
+    }
+}
+
+fn same_positions(a: &[[f32; 3]], b: &[[f32; 3]]) -> bool {
+    a.len() == b.len() && a.iter().flatten().zip(b.iter().flatten()).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// The folds a layer asks for while it takes in one scan. The map runs them
+/// once every layer of the same dependency level has given its own: layers
+/// that fold the same points share one pass over them (one kernel evaluation
+/// per cell for all of them).
+#[derive(Default)]
+pub struct Folds {
+    requests: Vec<FoldRequest>,
+}
+
+impl Folds {
+    /// Asks for `evidence(i)` of every point `positions[i]` to be added to the
+    /// layer's cells in reach. Cells see their points in index order, and a
+    /// layer's folds run in the order it asks for them.
+    pub fn add<const T: usize, E>(&mut self, support: Support, positions: Vec<[f32; 3]>, evidence: E)
+    where
+        E: Fn(usize) -> Evidence<T> + Sync,
+    {
+        if !positions.is_empty() {
+            self.requests.push(FoldRequest::new(support, positions, evidence));
+        }
+    }
+
+    pub fn into_requests(self) -> Vec<FoldRequest> {
+        self.requests
+    }
+}
+
+/// Accumulates kernel-weighted evidence of `positions` into `grid` (see [`FoldRequest::new`]).
 pub fn integrate<const T: usize, E>(
     grid: &mut LayerGrid,
     geometry: &Geometry,
@@ -181,7 +248,14 @@ pub fn integrate<const T: usize, E>(
 where
     E: Fn(usize) -> Evidence<T> + Sync,
 {
-    PlanCache::default().integrate(grid, geometry, table, support, positions, evidence)
+    if positions.is_empty() {
+        return IntegrateReport::default();
+    }
+    let request = FoldRequest::new(support, positions.to_vec(), evidence);
+    let before = grid.len();
+    let plan = Plan::new(grid, geometry, table, support, positions);
+    let report = plan.fold(&mut [FoldTarget { grid: &mut *grid, request: &request }], geometry, table)[0];
+    IntegrateReport { blocks_created: grid.len() - before, ..report }
 }
 
 /// The part of an integration that depends only on the training points: the
@@ -291,62 +365,73 @@ impl Plan {
         }
     }
 
-    /// Whether this plan is for exactly these points.
-    pub fn is_for(&self, support: Support, positions: &[[f32; 3]]) -> bool {
-        self.support == support
-            && self.positions.len() == positions.len()
-            && self.positions.iter().flatten().zip(positions.iter().flatten()).all(|(a, b)| a.to_bits() == b.to_bits())
+    /// (block, point) pairs of the plan.
+    pub fn pairs(&self) -> usize {
+        self.order.len()
     }
 
-    /// Folds the planned points' evidence into `grid`, allocating the planned
-    /// blocks it lacks (in key order) and the planes their points name. Each
-    /// block is folded by one task.
-    pub fn fold<const T: usize, E>(
-        &self,
-        grid: &mut LayerGrid,
-        geometry: &Geometry,
-        table: &KernelTable,
-        evidence: E,
-    ) -> IntegrateReport
-    where
-        E: Fn(usize) -> Evidence<T> + Sync,
-    {
-        let before = grid.len();
-        let mut missing: Vec<BlockKey> = self.keys.iter().copied().filter(|k| !grid.contains(*k)).collect();
-        missing.sort_unstable();
-        for k in missing {
-            grid.slot_or_insert(k);
-        }
-        // Slots in increasing order, each with its planned block.
-        let mut work: Vec<(u32, usize)> =
-            self.keys.iter().enumerate().map(|(b, k)| (grid.slot(*k).expect("allocated above"), b)).collect();
-        work.sort_unstable();
-        let terms: Vec<Evidence<T>> = (0..self.positions.len()).into_par_iter().map(&evidence).collect();
+    /// Whether this plan is for exactly these points.
+    pub fn is_for(&self, support: Support, positions: &[[f32; 3]]) -> bool {
+        self.support == support && same_positions(&self.positions, positions)
+    }
+
+    /// Folds each target's request (all for the planned points) into its grid,
+    /// allocating the planned blocks a grid lacks (in key order) and the planes
+    /// the points name. Each block is folded by one task, for all targets at
+    /// once: the kernel is evaluated once per cell. Targets must be distinct grids.
+    pub fn fold(&self, targets: &mut [FoldTarget], geometry: &Geometry, table: &KernelTable) -> Vec<IntegrateReport> {
+        let blocks = self.keys.len();
         let points_of = |b: usize| &self.order[self.start[b] as usize..self.start[b + 1] as usize];
-        let channels: Vec<Channels> = work
-            .par_iter()
-            .map(|&(_, b)| {
-                let mut named = Channels::new();
-                for &i in points_of(b) {
-                    for (c, _) in terms[i as usize] {
-                        if !named.contains(&(c as u32)) {
-                            named.push(c as u32);
-                        }
-                    }
+        let requests: Vec<&FoldRequest> = targets.iter().map(|t| t.request).collect();
+        debug_assert!(requests.iter().all(|r| self.is_for(r.support, &r.positions)), "requests for other points");
+        let mut reports = Vec::with_capacity(targets.len());
+        let mut named: Vec<Vec<Channels>> = Vec::with_capacity(targets.len());
+        let mut lent = Vec::with_capacity(targets.len());
+        for t in targets.iter_mut() {
+            let before = t.grid.len();
+            let mut missing: Vec<BlockKey> = self.keys.iter().copied().filter(|k| !t.grid.contains(*k)).collect();
+            missing.sort_unstable();
+            for k in missing {
+                t.grid.slot_or_insert(k);
+            }
+            reports.push(IntegrateReport {
+                pairs: self.order.len(),
+                blocks_touched: blocks,
+                blocks_created: t.grid.len() - before,
+            });
+            let channels = block_channels(t.grid.channels(), t.request, blocks, points_of);
+            let pairs: Vec<(u32, u32)> = self
+                .keys
+                .iter()
+                .zip(&channels)
+                .flat_map(|(k, named)| {
+                    let slot = t.grid.slot(*k).expect("allocated above");
+                    named.iter().map(move |&c| (slot, c))
+                })
+                .collect();
+            named.push(channels);
+            lent.push(t.grid.planes_mut(&pairs));
+        }
+        // All lent planes in job order: block after block, target after target.
+        let mut planes: Vec<&mut [f32]> = if lent.len() == 1 {
+            lent.pop().expect("one target")
+        } else {
+            let mut per_target: Vec<_> = lent.into_iter().map(|l| l.into_iter()).collect();
+            let mut all = Vec::new();
+            for b in 0..blocks {
+                for (it, named) in per_target.iter_mut().zip(&named) {
+                    all.extend(it.by_ref().take(named[b].len()));
                 }
-                named.sort_unstable();
-                named
-            })
-            .collect();
-        let pairs: Vec<(u32, u32)> =
-            work.iter().zip(&channels).flat_map(|(&(slot, _), named)| named.iter().map(move |&c| (slot, c))).collect();
-        let mut planes = grid.planes_mut(&pairs);
-        let mut jobs: Vec<BlockJob> = Vec::with_capacity(work.len());
+            }
+            all
+        };
+        let mut jobs: Vec<BlockJob> = Vec::with_capacity(blocks);
         let mut rest: &mut [&mut [f32]] = &mut planes;
-        for (&(_, block), channels) in work.iter().zip(&channels) {
-            let (planes, tail) = std::mem::take(&mut rest).split_at_mut(channels.len());
-            jobs.push(BlockJob { block, channels, planes });
+        for b in 0..blocks {
+            let count = named.iter().map(|n| n[b].len()).sum();
+            let (mine, tail) = std::mem::take(&mut rest).split_at_mut(count);
             rest = tail;
+            jobs.push(BlockJob { block: b, named: named.iter().map(|n| &n[b]).collect(), planes: mine });
         }
         let reach = Reach::new(geometry, table);
         jobs.par_chunks_mut(FOLD_CHUNK).for_each(|chunk| {
@@ -355,24 +440,20 @@ impl Plan {
                     prefetch_planes(next.planes);
                 }
                 let job = &mut chunk[j];
-                self.fold_block(job, points_of(job.block), &reach, table, &terms);
+                self.fold_block(job, points_of(job.block), &reach, table, &requests);
             }
         });
-        IntegrateReport {
-            pairs: self.order.len(),
-            blocks_touched: self.keys.len(),
-            blocks_created: grid.len() - before,
-        }
+        reports
     }
 
     /// Folds planned block `job.block`'s points into its planes.
-    fn fold_block<const T: usize>(
+    fn fold_block(
         &self,
         job: &mut BlockJob,
         points: &[u32],
         reach: &Reach,
         table: &KernelTable,
-        terms: &[Evidence<T>],
+        requests: &[&FoldRequest],
     ) {
         let fold = Fold {
             reach,
@@ -383,56 +464,101 @@ impl Plan {
         match table.direct() {
             Some(kernel) => {
                 let weight = |d2| kernel.weight_la3dm_sq(d2);
-                fold.run(job, points, terms, weight, |d2: [f32; 4]| d2.map(weight))
+                fold.run(job, points, requests, weight, |d2: [f32; 4]| d2.map(weight))
             }
-            None => fold.run(job, points, terms, |d2| table.interpolate(d2), |d2| table.interpolate4(d2)),
+            None => fold.run(job, points, requests, |d2| table.interpolate(d2), |d2| table.interpolate4(d2)),
         }
+    }
+}
+
+/// The channels named by each planned block's points in `request`, ascending.
+fn block_channels<'p>(
+    channels: usize,
+    request: &FoldRequest,
+    blocks: usize,
+    points_of: impl Fn(usize) -> &'p [u32] + Sync,
+) -> Vec<Channels> {
+    if channels <= 64 {
+        // One bit per channel: a block's channels are the union of its points' masks.
+        let masks: Vec<u64> = (0..request.positions.len())
+            .into_par_iter()
+            .map(|i| {
+                request.terms_of(i).iter().fold(0u64, |m, &(c, _)| {
+                    assert!((c as usize) < channels, "evidence names channel {c} of a layer with {channels}");
+                    m | 1 << c
+                })
+            })
+            .collect();
+        (0..blocks)
+            .into_par_iter()
+            .map(|b| {
+                let mut m = points_of(b).iter().fold(0u64, |m, &i| m | masks[i as usize]);
+                let mut named = Channels::new();
+                while m != 0 {
+                    named.push(m.trailing_zeros());
+                    m &= m - 1;
+                }
+                named
+            })
+            .collect()
+    } else {
+        (0..blocks)
+            .into_par_iter()
+            .map(|b| {
+                let mut named = Channels::new();
+                for &i in points_of(b) {
+                    for &(c, _) in request.terms_of(i as usize) {
+                        if !named.contains(&c) {
+                            named.push(c);
+                        }
+                    }
+                }
+                named.sort_unstable();
+                named
+            })
+            .collect()
     }
 }
 
 /// The channels a block's points name, ascending; a block usually gets a few.
 type Channels = SmallVec<[u32; 4]>;
 
-/// One block's share of a fold: its planes for the channels its points name.
-struct BlockJob<'g, 'c> {
+/// A grid and the request to fold into it.
+pub struct FoldTarget<'a> {
+    pub grid: &'a mut LayerGrid,
+    pub request: &'a FoldRequest,
+}
+
+/// One block's share of a fold: per target the channels its points name, and
+/// their planes, target after target.
+struct BlockJob<'g, 'n> {
     block: usize,
-    channels: &'c Channels,
+    named: SmallVec<[&'n Channels; 2]>,
     planes: &'g mut [&'g mut [f32]],
 }
 
 /// The plans made while one scan is folded, for the layers that come after.
 #[derive(Default)]
 pub struct PlanCache {
-    plans: std::sync::Mutex<Vec<std::sync::Arc<Plan>>>,
+    plans: Vec<std::sync::Arc<Plan>>,
 }
 
 impl PlanCache {
-    /// Folds `positions` into `grid` with a plan of this scan for the same
-    /// points if there is one, else with a new plan, kept for later layers.
-    pub fn integrate<const T: usize, E>(
-        &self,
+    /// A plan of this scan for these points, made (allocating its blocks in `grid`) if there is none yet.
+    pub fn plan_for(
+        &mut self,
         grid: &mut LayerGrid,
         geometry: &Geometry,
         table: &KernelTable,
         support: Support,
         positions: &[[f32; 3]],
-        evidence: E,
-    ) -> IntegrateReport
-    where
-        E: Fn(usize) -> Evidence<T> + Sync,
-    {
-        if positions.is_empty() {
-            return IntegrateReport::default();
+    ) -> std::sync::Arc<Plan> {
+        if let Some(p) = self.plans.iter().find(|p| p.is_for(support, positions)) {
+            return p.clone();
         }
-        let before = grid.len();
-        let known = self.plans.lock().expect("plan cache").iter().find(|p| p.is_for(support, positions)).cloned();
-        let plan = known.unwrap_or_else(|| {
-            let plan = std::sync::Arc::new(Plan::new(grid, geometry, table, support, positions));
-            self.plans.lock().expect("plan cache").push(plan.clone());
-            plan
-        });
-        // The new plan may have allocated blocks too.
-        IntegrateReport { blocks_created: grid.len() - before, ..plan.fold(grid, geometry, table, evidence) }
+        let plan = std::sync::Arc::new(Plan::new(grid, geometry, table, support, positions));
+        self.plans.push(plan.clone());
+        plan
     }
 }
 
@@ -487,6 +613,12 @@ impl SlotCache {
     }
 }
 
+/// The first `N` items of `items`, which has at least `N`.
+#[inline(always)]
+fn fixed<const N: usize>(mut items: impl Iterator<Item = (usize, f32)>) -> [(usize, f32); N] {
+    std::array::from_fn(|_| items.next().expect("N terms"))
+}
+
 /// One block's share of an integration.
 struct Fold<'a> {
     reach: &'a Reach<'a>,
@@ -499,11 +631,46 @@ impl Fold<'_> {
     /// Adds the evidence of `points` to the job's planes; `weight(d²)` is the
     /// kernel, chosen once per block rather than per cell, and `weight_row` the
     /// same for a whole row.
-    fn run<const T: usize>(
+    fn run(
         &self,
         job: &mut BlockJob,
         points: &[u32],
-        terms: &[Evidence<T>],
+        requests: &[&FoldRequest],
+        weight: impl Fn(f32) -> f32,
+        weight_row: impl Fn([f32; WHOLE_ROW]) -> [f32; WHOLE_ROW],
+    ) {
+        let named = &job.named;
+        // Target `r`'s planes start after those of the targets before it.
+        let mut offsets: SmallVec<[usize; 2]> = SmallVec::new();
+        named.iter().fold(0, |at, n| {
+            offsets.push(at);
+            at + n.len()
+        });
+        let offsets = &offsets;
+        // Point `i`'s terms over every target, each with its plane among the job's.
+        let terms = |i: usize| {
+            requests.iter().enumerate().flat_map(move |(r, q)| {
+                q.terms_of(i)
+                    .iter()
+                    .map(move |&(c, v)| (offsets[r] + named[r].iter().position(|&n| n == c).expect("named channel"), v))
+            })
+        };
+        let planes = &mut *job.planes;
+        // A fixed term count (the usual case) lets the compiler unroll the term loop.
+        match requests.iter().map(|q| q.stride).sum::<usize>() {
+            1 => self.add(planes, points, |i| fixed::<1>(terms(i)), weight, weight_row),
+            2 => self.add(planes, points, |i| fixed::<2>(terms(i)), weight, weight_row),
+            3 => self.add(planes, points, |i| fixed::<3>(terms(i)), weight, weight_row),
+            4 => self.add(planes, points, |i| fixed::<4>(terms(i)), weight, weight_row),
+            _ => self.add(planes, points, |i| terms(i).collect::<SmallVec<[_; 8]>>(), weight, weight_row),
+        }
+    }
+
+    fn add<Terms: AsRef<[(usize, f32)]>>(
+        &self,
+        planes: &mut [&mut [f32]],
+        points: &[u32],
+        terms_of: impl Fn(usize) -> Terms,
         weight: impl Fn(f32) -> f32,
         weight_row: impl Fn([f32; WHOLE_ROW]) -> [f32; WHOLE_ROW],
     ) {
@@ -542,8 +709,7 @@ impl Fold<'_> {
                     sq[a][l] = d * d;
                 }
             }
-            // Each term's plane among the job's (its channels are the points' channels).
-            let terms = terms[i].map(|(c, v)| (job.channels.iter().position(|&n| n as usize == c).expect("named"), v));
+            let terms = terms_of(i);
             let [(xl, xh), (yl, yh), (zl, zh)] = range;
             for lz in zl..zh {
                 let z2 = sq[2][lz];
@@ -562,8 +728,8 @@ impl Fold<'_> {
                     if nu == WHOLE_ROW {
                         let sqx: &[f32; WHOLE_ROW] = sq[0][..WHOLE_ROW].try_into().expect("one row");
                         let k = weight_row(std::array::from_fn(|l| zy + sqx[l]));
-                        for (plane, value) in terms {
-                            let sums = &mut job.planes[plane][row..][..WHOLE_ROW];
+                        for &(plane, value) in terms.as_ref() {
+                            let sums = &mut planes[plane][row..][..WHOLE_ROW];
                             for l in 0..WHOLE_ROW {
                                 sums[l] += k[l] * value;
                             }
@@ -571,8 +737,8 @@ impl Fold<'_> {
                     } else {
                         for lx in xl..xh {
                             let k = weight(zy + sq[0][lx]);
-                            for (plane, value) in terms {
-                                job.planes[plane][row + lx] += k * value;
+                            for &(plane, value) in terms.as_ref() {
+                                planes[plane][row + lx] += k * value;
                             }
                         }
                     }

@@ -1,7 +1,8 @@
 //! The plugin seam: what a map layer must provide, and what layers exchange.
 //!
-//! A layer owns no storage; the map gives it its [`LayerGrid`] to update and
-//! read-only [`LayerView`]s of the layers it declared in [`Layer::reads`].
+//! A layer owns no storage. While it takes in a scan it gets read-only
+//! [`LayerView`]s of the layers it declared in [`Layer::reads`] and says what
+//! to fold into its grid ([`Folds`]); the map runs the folds.
 //! Layers talk to each other only through [`Posterior`], never by type.
 
 use crate::compat::Compat;
@@ -9,7 +10,7 @@ use crate::error::Result;
 use crate::geometry::BlockKey;
 use crate::geometry::Geometry;
 use crate::grid::{BlockStats, CellStats, LayerGrid};
-use crate::integrate::{Evidence, IntegrateReport, PlanCache, Support};
+use crate::integrate::Folds;
 use crate::kernel::KernelTable;
 use crate::prepare::{PrepareParams, PreparedScan};
 
@@ -143,25 +144,6 @@ pub struct UpdateContext<'a> {
     /// Views of the layers named by [`Layer::reads`], in that order, already
     /// updated with this scan.
     pub inputs: Vec<LayerView<'a>>,
-    /// Integration plans of this scan, shared by layers that fold the same points.
-    pub plans: &'a PlanCache,
-}
-
-impl UpdateContext<'_> {
-    /// [`crate::integrate`] with this map's geometry and kernel, reusing the
-    /// scan's plan when an earlier layer folded the same points.
-    pub fn integrate<const T: usize, E>(
-        &self,
-        grid: &mut LayerGrid,
-        support: Support,
-        positions: &[[f32; 3]],
-        evidence: E,
-    ) -> IntegrateReport
-    where
-        E: Fn(usize) -> Evidence<T> + Sync,
-    {
-        self.plans.integrate(grid, self.geometry, self.kernel, support, positions, evidence)
-    }
 }
 
 /// A map layer plugin.
@@ -178,8 +160,9 @@ pub trait Layer: Send + Sync {
     fn channels(&self) -> usize;
     /// Rejects a scan this layer cannot use, before any layer changes.
     fn check(&self, scan: &PreparedScan, compat: Compat) -> Result<()>;
-    /// Folds the scan's evidence into `grid`.
-    fn update(&self, ctx: &UpdateContext, grid: &mut LayerGrid) -> Result<IntegrateReport>;
+    /// Says what this scan adds to the layer: its training points and their
+    /// evidence, through `folds` (the map folds them into the layer's grid).
+    fn update(&self, ctx: &UpdateContext, folds: &mut Folds) -> Result<()>;
     /// The posterior of one cell's statistics.
     fn posterior<'s>(&self, stats: &'s [f32]) -> Posterior<'s>;
     /// State, class, mean and variance of a cell (`None`: unallocated block).

@@ -10,7 +10,7 @@ use crate::compat::Compat;
 use crate::error::{MapError, Result};
 use crate::geometry::{BlockKey, CellIndex, Geometry};
 use crate::grid::LayerGrid;
-use crate::integrate::{IntegrateReport, PlanCache};
+use crate::integrate::{FoldRequest, FoldTarget, Folds, PlanCache};
 use crate::kernel::{KernelForm, KernelTable, SparseKernel};
 use crate::layer::{categorical_argmax, CellState, CellValue, Layer, LayerView, Posterior, UpdateContext};
 use crate::prepare::{prepare, PrepareParams, PreparedScan};
@@ -40,6 +40,8 @@ pub struct InsertReport {
     pub free_samples: usize,
     pub dropped_non_finite: usize,
     pub layers: Vec<LayerReport>,
+    /// The folds run, in order.
+    pub folds: Vec<FoldReport>,
 }
 
 /// What one layer did with a scan.
@@ -48,7 +50,17 @@ pub struct LayerReport {
     pub name: String,
     /// (block, point) pairs folded.
     pub pairs: usize,
-    /// Wall time of the layer's update.
+    /// Wall time of the layer's update (its evidence; the folds are timed apart).
+    pub ms: f64,
+}
+
+/// One pass of the kernel over a set of points, for one or more layers.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct FoldReport {
+    pub layers: Vec<String>,
+    /// (block, point) pairs.
+    pub pairs: usize,
+    /// Wall time, planning included.
     pub ms: f64,
 }
 
@@ -125,6 +137,24 @@ fn dependency_order(layers: &[Box<dyn Layer>]) -> Result<Vec<usize>> {
         }
     }
     Ok(order)
+}
+
+/// The folds of one level's requests `(layer, request)`, in order: each a set
+/// of requests of distinct layers for the same points. A layer's requests
+/// stay in the order it made them.
+fn fold_groups(requests: &[(usize, FoldRequest)]) -> Vec<Vec<usize>> {
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut last_group: BTreeMap<usize, usize> = BTreeMap::new();
+    for (k, (layer, request)) in requests.iter().enumerate() {
+        let after = last_group.get(layer).map_or(0, |g| g + 1);
+        let g = (after..groups.len()).find(|&g| requests[groups[g][0]].1.same_points(request)).unwrap_or_else(|| {
+            groups.push(Vec::new());
+            groups.len() - 1
+        });
+        groups[g].push(k);
+        last_group.insert(*layer, g);
+    }
+    groups
 }
 
 impl Map {
@@ -215,37 +245,109 @@ impl Map {
             hits: prepared.hits.len(),
             free_samples: prepared.free.len(),
             dropped_non_finite: prepared.dropped_non_finite,
-            layers: Vec::new(),
-        };
-        let plans = PlanCache::default();
-        for i in 0..self.layers.len() {
-            let (done, rest) = self.grids.split_at_mut(i);
-            let layer = &*self.layers[i];
-            let inputs = layer
-                .reads()
+            layers: self
+                .layers
                 .iter()
-                .map(|r| {
-                    let j = self.layers[..i].iter().position(|l| l.name() == r).expect("dependency order checked");
-                    LayerView { layer: &*self.layers[j], grid: &done[j], geometry: &self.params.geometry }
-                })
-                .collect();
-            let ctx = UpdateContext {
-                scan: prepared,
-                geometry: &self.params.geometry,
-                kernel: &self.table,
-                compat,
-                prepare: &self.params.prepare,
-                seed: self.params.seed,
-                inputs,
-                plans: &plans,
-            };
-            let start = std::time::Instant::now();
-            let r: IntegrateReport = layer.update(&ctx, &mut rest[0])?;
-            let ms = start.elapsed().as_secs_f64() * 1e3;
-            report.layers.push(LayerReport { name: layer.name().to_string(), pairs: r.pairs, ms });
+                .map(|l| LayerReport { name: l.name().to_string(), ..Default::default() })
+                .collect(),
+            folds: Vec::new(),
+        };
+        let mut plans = PlanCache::default();
+        let levels = self.levels();
+        let last = levels.iter().copied().max().unwrap_or(0);
+        // A layer's folds run before the first level that reads it, and as late
+        // as that allows: layers that fold the same points then share a pass.
+        let due: Vec<usize> = (0..self.layers.len())
+            .map(|i| {
+                let name = self.layers[i].name();
+                let readers = (0..self.layers.len()).filter(|&j| self.layers[j].reads().iter().any(|r| r == name));
+                readers.map(|j| levels[j]).min().unwrap_or(last + 1)
+            })
+            .collect();
+        let mut pending: Vec<(usize, FoldRequest)> = Vec::new();
+        for level in 0..=last {
+            // Every layer of a level reads only lower levels, which are folded.
+            for i in (0..self.layers.len()).filter(|&i| levels[i] == level) {
+                let layer = &*self.layers[i];
+                let inputs = layer
+                    .reads()
+                    .iter()
+                    .map(|r| {
+                        let j = self.layers.iter().position(|l| l.name() == r).expect("dependency order checked");
+                        LayerView { layer: &*self.layers[j], grid: &self.grids[j], geometry: &self.params.geometry }
+                    })
+                    .collect();
+                let ctx = UpdateContext {
+                    scan: prepared,
+                    geometry: &self.params.geometry,
+                    kernel: &self.table,
+                    compat,
+                    prepare: &self.params.prepare,
+                    seed: self.params.seed,
+                    inputs,
+                };
+                let start = std::time::Instant::now();
+                let mut folds = Folds::default();
+                layer.update(&ctx, &mut folds)?;
+                report.layers[i].ms = start.elapsed().as_secs_f64() * 1e3;
+                pending.extend(folds.into_requests().into_iter().map(|r| (i, r)));
+            }
+            let (now, later): (Vec<_>, Vec<_>) = pending.into_iter().partition(|(i, _)| due[*i] <= level + 1);
+            pending = later;
+            self.run_folds(&now, &mut plans, &mut report);
         }
         self.scans += 1;
         Ok(report)
+    }
+
+    /// Runs `requests` `(layer, request)`, in groups that share a pass.
+    fn run_folds(&mut self, requests: &[(usize, FoldRequest)], plans: &mut PlanCache, report: &mut InsertReport) {
+        for group in fold_groups(requests) {
+            let start = std::time::Instant::now();
+            let first = &requests[group[0]].1;
+            let plan = plans.plan_for(
+                &mut self.grids[requests[group[0]].0],
+                &self.params.geometry,
+                &self.table,
+                first.support(),
+                first.positions(),
+            );
+            // The group's layers are distinct, so their grids can be lent together.
+            let mut grids: Vec<Option<&mut LayerGrid>> = self.grids.iter_mut().map(Some).collect();
+            let mut targets: Vec<FoldTarget> = group
+                .iter()
+                .map(|&k| FoldTarget {
+                    grid: grids[requests[k].0].take().expect("one request per layer in a group"),
+                    request: &requests[k].1,
+                })
+                .collect();
+            let done = plan.fold(&mut targets, &self.params.geometry, &self.table);
+            let mut fold = FoldReport { layers: Vec::new(), pairs: plan.pairs(), ms: 0.0 };
+            for (&k, r) in group.iter().zip(done) {
+                let layer = &mut report.layers[requests[k].0];
+                layer.pairs += r.pairs;
+                fold.layers.push(layer.name.clone());
+            }
+            fold.ms = start.elapsed().as_secs_f64() * 1e3;
+            report.folds.push(fold);
+        }
+    }
+
+    /// Each layer's dependency level: 0 if it reads no layer, else one more
+    /// than the highest level it reads.
+    fn levels(&self) -> Vec<usize> {
+        let mut levels: Vec<usize> = Vec::with_capacity(self.layers.len());
+        for l in &self.layers {
+            let read = l.reads();
+            let below = self.layers[..levels.len()]
+                .iter()
+                .zip(&levels)
+                .filter(|(m, _)| read.iter().any(|r| r == m.name()))
+                .map(|(_, &lv)| lv + 1)
+                .max();
+            levels.push(below.unwrap_or(0));
+        }
+        levels
     }
 
     /// Every layer's value at the cell containing `p`.
@@ -444,5 +546,22 @@ impl Map {
             *g = LayerGrid::new(l.channels(), n);
         }
         self.scans = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrate::Support;
+
+    #[test]
+    fn folds_share_a_pass_per_point_set_and_keep_each_layers_order() {
+        let request = |p: f32| FoldRequest::new(Support::Exact, vec![[p, 0.0, 0.0]], |_| [(0, 1.0)]);
+        let requests =
+            vec![(0, request(1.0)), (1, request(1.0)), (0, request(2.0)), (1, request(2.0)), (2, request(1.0))];
+        assert_eq!(fold_groups(&requests), vec![vec![0, 1, 4], vec![2, 3]]);
+        // A layer's second fold of the same points waits for the next pass.
+        let twice = vec![(0, request(1.0)), (0, request(1.0)), (1, request(1.0))];
+        assert_eq!(fold_groups(&twice), vec![vec![0, 2], vec![1]]);
     }
 }

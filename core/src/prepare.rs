@@ -51,8 +51,6 @@ pub struct PreparedScan {
     pub free: Vec<[f32; 3]>,
     /// The finite raw points in the map frame, before downsampling.
     pub raw_positions: Vec<[f32; 3]>,
-    /// For each raw point, the hit (voxel) it was merged into.
-    pub raw_voxel: Vec<u32>,
     /// Points dropped because a coordinate was NaN or infinite.
     pub dropped_non_finite: usize,
 }
@@ -153,8 +151,7 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
         traversability: scan.traversability.as_ref().map(pick_f),
         fields: scan.fields.iter().map(|(k, v)| (k.clone(), pick_f(v))).collect(),
     };
-    let down = downsample(&raw, params.ds_resolution)?;
-    let hits = down.cloud;
+    let hits = downsample(&raw, params.ds_resolution)?;
 
     let in_range: Vec<bool> = hits.positions.par_iter().map(within).collect();
 
@@ -166,19 +163,9 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
         .filter(|(_, &r)| r)
         .flat_map_iter(|(&p, _)| free_samples(origin, p, params.free_resolution, with_origin))
         .collect();
-    let free =
-        downsample(&PointCloud { positions: samples, ..Default::default() }, params.ds_resolution)?.cloud.positions;
+    let free = downsample(&PointCloud { positions: samples, ..Default::default() }, params.ds_resolution)?.positions;
 
-    Ok(PreparedScan {
-        sequence,
-        origin,
-        hits,
-        in_range,
-        free,
-        raw_positions: raw.positions,
-        raw_voxel: down.voxel_of_point,
-        dropped_non_finite,
-    })
+    Ok(PreparedScan { sequence, origin, hits, in_range, free, raw_positions: raw.positions, dropped_non_finite })
 }
 
 #[cfg(test)]

@@ -4,55 +4,84 @@
 const DIGIT_BITS: u32 = 11;
 const BUCKETS: usize = 1 << DIGIT_BITS;
 
+use rayon::prelude::*;
+
 /// Indices grouped by equal key, groups in increasing key order, indices in
 /// increasing order inside a group (so the result is deterministic). Group `g`
 /// is `order[starts[g]..starts[g + 1]]`.
 pub fn group_by_key(keys: &[u64]) -> (Vec<u32>, Vec<usize>) {
-    let key_bits = bits(keys.iter().copied().max().unwrap_or(0));
+    let key_bits = bits(keys.par_iter().copied().max().unwrap_or(0));
     let index_bits = bits(keys.len().saturating_sub(1) as u64);
-    let (order, sorted_keys): (Vec<u32>, Vec<u64>) = if key_bits + index_bits <= 64 {
+    let (order, starts): (Vec<u32>, Vec<usize>) = if key_bits + index_bits <= 64 {
         // One word per key with its index in the low bits: half the memory
         // traffic of (key, index) pairs, and only the key's digits are sorted.
-        let mut words: Vec<u64> = keys.iter().enumerate().map(|(i, &k)| (k << index_bits) | i as u64).collect();
+        let mut words: Vec<u64> = keys.par_iter().enumerate().map(|(i, &k)| (k << index_bits) | i as u64).collect();
         radix_sort(&mut words, |w| w, index_bits, index_bits + key_bits);
         let mask = (1u64 << index_bits) - 1;
-        words.into_iter().map(|w| ((w & mask) as u32, w >> index_bits)).unzip()
+        let order = words.par_iter().map(|w| (w & mask) as u32).collect();
+        (order, group_starts(words.len(), |i| words[i] >> index_bits))
     } else {
         let mut pairs: Vec<(u64, u32)> = keys.iter().enumerate().map(|(i, &k)| (k, i as u32)).collect();
         radix_sort(&mut pairs, |p| p.0, 0, key_bits);
-        pairs.into_iter().map(|p| (p.1, p.0)).unzip()
+        (pairs.par_iter().map(|p| p.1).collect(), group_starts(pairs.len(), |i| pairs[i].0))
     };
-    let mut starts: Vec<usize> =
-        (0..sorted_keys.len()).filter(|&i| i == 0 || sorted_keys[i] != sorted_keys[i - 1]).collect();
-    starts.push(order.len());
     (order, starts)
+}
+
+/// Where each run of equal sorted keys starts, and the end.
+fn group_starts(n: usize, key: impl Fn(usize) -> u64 + Sync) -> Vec<usize> {
+    let mut starts: Vec<usize> = (0..n).into_par_iter().filter(|&i| i == 0 || key(i) != key(i - 1)).collect();
+    starts.push(n);
+    starts
 }
 
 fn bits(v: u64) -> u32 {
     64 - v.leading_zeros()
 }
 
-/// Sorts `items` stably by bits `[from, to)` of `key(item)`.
-fn radix_sort<T: Copy + Default>(items: &mut Vec<T>, key: impl Fn(T) -> u64, from: u32, to: u32) {
-    let mut scratch = vec![T::default(); items.len()];
+/// Below this many items a sort pass runs on one thread.
+const PARALLEL_MIN: usize = 1 << 14;
+
+/// Sorts `items` stably by bits `[from, to)` of `key(item)`. Each pass splits
+/// the items into one part per thread: parts count their digits, then each
+/// writes its items into its own runs of the output (bucket by bucket, parts in
+/// order inside a bucket), so the result is that of a serial pass.
+fn radix_sort<T: Copy + Default + Send + Sync>(items: &mut Vec<T>, key: impl Fn(T) -> u64 + Sync, from: u32, to: u32) {
+    let n = items.len();
+    let parts = if n < PARALLEL_MIN { 1 } else { rayon::current_num_threads().clamp(1, 8) };
+    let part_len = n.div_ceil(parts).max(1);
+    let mut scratch = vec![T::default(); n];
     let mut shift = from;
     while shift < to {
         let digit = |t: T| ((key(t) >> shift) as usize) & (BUCKETS - 1);
-        let mut counts = [0usize; BUCKETS];
-        for &t in items.iter() {
-            counts[digit(t)] += 1;
+        let counts: Vec<Vec<usize>> = items
+            .par_chunks(part_len)
+            .map(|part| {
+                let mut c = vec![0usize; BUCKETS];
+                for &t in part {
+                    c[digit(t)] += 1;
+                }
+                c
+            })
+            .collect();
+        // Cut the output into the (bucket, part) runs, in that order.
+        let mut runs: Vec<Vec<&mut [T]>> = counts.iter().map(|_| Vec::with_capacity(BUCKETS)).collect();
+        let mut rest: &mut [T] = &mut scratch;
+        for b in 0..BUCKETS {
+            for (p, c) in counts.iter().enumerate() {
+                let (run, tail) = std::mem::take(&mut rest).split_at_mut(c[b]);
+                runs[p].push(run);
+                rest = tail;
+            }
         }
-        let mut start = 0;
-        for c in counts.iter_mut() {
-            let n = *c;
-            *c = start;
-            start += n;
-        }
-        for &t in items.iter() {
-            let b = digit(t);
-            scratch[counts[b]] = t;
-            counts[b] += 1;
-        }
+        items.par_chunks(part_len).zip(runs.par_iter_mut()).for_each(|(part, runs)| {
+            let mut fill = vec![0usize; BUCKETS];
+            for &t in part {
+                let b = digit(t);
+                runs[b][fill[b]] = t;
+                fill[b] += 1;
+            }
+        });
         std::mem::swap(items, &mut scratch);
         shift += DIGIT_BITS;
     }
@@ -70,6 +99,15 @@ mod tests {
             (0..order.len()).filter(|&i| i == 0 || keys[order[i] as usize] != keys[order[i - 1] as usize]).collect();
         starts.push(order.len());
         (order, starts)
+    }
+
+    #[test]
+    fn parallel_passes_group_like_a_stable_comparison_sort() {
+        let keys: Vec<u64> = (0..100_000u64).map(|i| i.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 44).collect();
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            assert_eq!(pool.install(|| group_by_key(&keys)), reference(&keys), "{threads} threads");
+        }
     }
 
     #[test]

@@ -30,23 +30,14 @@ impl PointCloud {
     }
 }
 
-/// The voxels of a downsampling and, for each input point, the voxel it fell in.
-pub struct Downsampled {
-    pub cloud: PointCloud,
-    pub voxel_of_point: Vec<u32>,
-}
-
-/// The voxel of a point; `None` beyond ±2^20 voxels (the dense key must fit 63 bits).
-fn voxel_coord(p: [f32; 3], leaf: f64) -> Option<[i32; 3]> {
-    let mut c = [0i32; 3];
-    for (a, v) in p.into_iter().enumerate() {
-        let m = floor_i64(v as f64 / leaf);
-        if m.abs() >= VOXEL_LIMIT {
-            return None;
-        }
-        c[a] = m as i32;
+/// The voxel of a point, or [`OUTSIDE`] beyond ±2^20 voxels (the dense key must fit 63 bits).
+fn voxel_coord(p: [f32; 3], leaf: f64) -> [i32; 3] {
+    let m = p.map(|v| floor_i64(v as f64 / leaf));
+    if m.iter().all(|m| m.unsigned_abs() < VOXEL_LIMIT as u64) {
+        m.map(|m| m as i32)
+    } else {
+        OUTSIDE
     }
-    Some(c)
 }
 
 /// Marks a point whose voxel is beyond the key range.
@@ -110,12 +101,11 @@ fn mean_of_valid(values: &[f32], members: &[u32]) -> f32 {
 /// (voxel = `floor(p / leaf)`). With `leaf ≤ 0` every point is its own voxel.
 /// Output voxels are ordered by voxel coordinate, so the result does not
 /// depend on the thread count.
-pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<Downsampled> {
-    let n = cloud.len();
+pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<PointCloud> {
     if leaf <= 0.0 {
-        return Ok(Downsampled { cloud: cloud.clone(), voxel_of_point: (0..n as u32).collect() });
+        return Ok(cloud.clone());
     }
-    let cells: Vec<[i32; 3]> = cloud.positions.par_iter().map(|&p| voxel_coord(p, leaf).unwrap_or(OUTSIDE)).collect();
+    let cells: Vec<[i32; 3]> = cloud.positions.par_iter().map(|&p| voxel_coord(p, leaf)).collect();
     if let Some(i) = cells.par_iter().position_first(|c| *c == OUTSIDE) {
         let p = cloud.positions[i];
         return Err(MapError::param(
@@ -158,14 +148,7 @@ pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<Downsampled> {
         .iter()
         .map(|(name, v)| (name.clone(), groups.par_iter().map(|g| mean_of_valid(v, g)).collect()))
         .collect();
-
-    let mut voxel_of_point = vec![0u32; n];
-    for (v, g) in groups.iter().enumerate() {
-        for &m in *g {
-            voxel_of_point[m as usize] = v as u32;
-        }
-    }
-    Ok(Downsampled { cloud: PointCloud { positions, labels, traversability, fields }, voxel_of_point })
+    Ok(PointCloud { positions, labels, traversability, fields })
 }
 
 #[cfg(test)]
@@ -187,23 +170,22 @@ mod tests {
             fields: BTreeMap::new(),
         };
         let d = downsample(&cloud, 0.1).unwrap();
-        assert_eq!(d.cloud.len(), 2);
-        assert_eq!(d.cloud.labels.as_ref().unwrap(), &vec![2, 4]);
-        let c = d.cloud.positions[0];
+        assert_eq!(d.len(), 2);
+        assert_eq!(d.labels.as_ref().unwrap(), &vec![2, 4]);
+        let c = d.positions[0];
         assert!((c[0] - 0.03).abs() < 1e-6 && (c[1] - 0.026_666_667).abs() < 1e-6);
-        assert_eq!(d.cloud.traversability.as_ref().unwrap(), &vec![0.5, 1.0]);
-        assert_eq!(d.voxel_of_point, vec![0, 0, 0, 1, 1]);
+        assert_eq!(d.traversability.as_ref().unwrap(), &vec![0.5, 1.0]);
     }
 
     #[test]
     fn negative_coordinates_floor_into_their_own_voxels() {
         let cloud = PointCloud { positions: vec![[-0.01, 0.0, 0.0], [0.01, 0.0, 0.0]], ..Default::default() };
-        assert_eq!(downsample(&cloud, 0.1).unwrap().cloud.len(), 2);
+        assert_eq!(downsample(&cloud, 0.1).unwrap().len(), 2);
     }
 
     #[test]
     fn non_positive_leaf_keeps_every_point() {
         let cloud = PointCloud { positions: vec![[0.0; 3], [0.0; 3]], ..Default::default() };
-        assert_eq!(downsample(&cloud, -1.0).unwrap().cloud.len(), 2);
+        assert_eq!(downsample(&cloud, -1.0).unwrap().len(), 2);
     }
 }

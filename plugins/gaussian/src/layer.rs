@@ -1,8 +1,7 @@
 //! The Gaussian layer as a map plugin.
 
 use mlmap_core::{
-    CellState, CellValue, Compat, IntegrateReport, Layer, LayerGrid, MapError, Posterior, PreparedScan, Result,
-    UpdateContext,
+    CellState, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result, UpdateContext,
 };
 
 use crate::params::GaussianParams;
@@ -48,8 +47,9 @@ impl Layer for GaussianLayer {
         Ok(())
     }
 
-    fn update(&self, ctx: &UpdateContext, grid: &mut LayerGrid) -> Result<IntegrateReport> {
-        Ok(fold(ctx, grid, &self.params.field))
+    fn update(&self, ctx: &UpdateContext, folds: &mut Folds) -> Result<()> {
+        fold(ctx, folds, &self.params.field);
+        Ok(())
     }
 
     fn posterior<'s>(&self, stats: &'s [f32]) -> Posterior<'s> {

@@ -1,8 +1,6 @@
 //! The occupancy layer as a map plugin.
 
-use mlmap_core::{
-    CellValue, Compat, IntegrateReport, Layer, LayerGrid, MapError, Posterior, PreparedScan, Result, UpdateContext,
-};
+use mlmap_core::{CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result, UpdateContext};
 
 use crate::params::OccupancyParams;
 use crate::posterior::occupancy_value;
@@ -39,8 +37,9 @@ impl Layer for OccupancyLayer {
         Ok(())
     }
 
-    fn update(&self, ctx: &UpdateContext, grid: &mut LayerGrid) -> Result<IntegrateReport> {
-        Ok(fold(ctx, grid))
+    fn update(&self, ctx: &UpdateContext, folds: &mut Folds) -> Result<()> {
+        fold(ctx, folds);
+        Ok(())
     }
 
     fn posterior<'s>(&self, stats: &'s [f32]) -> Posterior<'s> {

@@ -1,8 +1,8 @@
 //! One scan's occupancy evidence: in-range hits occupied, free samples free.
 
-use mlmap_core::{Compat, IntegrateReport, LayerGrid, Support, UpdateContext};
+use mlmap_core::{Compat, Folds, Support, UpdateContext};
 
-pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid) -> IntegrateReport {
+pub fn fold(ctx: &UpdateContext, folds: &mut Folds) {
     let scan = ctx.scan;
     let mut positions: Vec<[f32; 3]> = scan.in_range_hits().map(|i| scan.hits.positions[i]).collect();
     let hits = positions.len();
@@ -11,5 +11,5 @@ pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid) -> IntegrateReport {
         Compat::Exact => Support::Exact,
         Compat::La3dm => Support::La3dm,
     };
-    ctx.integrate(grid, support, &positions, |i| [(usize::from(i >= hits), 1.0)])
+    folds.add(support, positions, |i| [(usize::from(i >= hits), 1.0)]);
 }

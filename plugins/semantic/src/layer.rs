@@ -1,8 +1,8 @@
 //! The semantic layer as a map plugin.
 
 use mlmap_core::{
-    categorical_argmax, CellState, CellValue, Compat, IntegrateReport, Layer, LayerGrid, MapError, Posterior,
-    PreparedScan, Result, UpdateContext,
+    categorical_argmax, CellState, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result,
+    UpdateContext,
 };
 
 use crate::params::SemanticParams;
@@ -61,8 +61,9 @@ impl Layer for SemanticLayer {
         Ok(())
     }
 
-    fn update(&self, ctx: &UpdateContext, grid: &mut LayerGrid) -> Result<IntegrateReport> {
-        Ok(fold(ctx, grid, self.params.num_class))
+    fn update(&self, ctx: &UpdateContext, folds: &mut Folds) -> Result<()> {
+        fold(ctx, folds, self.params.num_class);
+        Ok(())
     }
 
     fn posterior<'s>(&self, stats: &'s [f32]) -> Posterior<'s> {

@@ -1,6 +1,6 @@
 //! One scan's evidence: in-range hits with their class plus free samples as class 0.
 
-use mlmap_core::{Compat, IntegrateReport, LayerGrid, PreparedScan, Support, UpdateContext};
+use mlmap_core::{Compat, Folds, PreparedScan, Support, UpdateContext};
 
 /// Training set of the semantic layer: `(positions, classes)`.
 pub fn training_set(scan: &PreparedScan) -> (Vec<[f32; 3]>, Vec<u32>) {
@@ -16,14 +16,14 @@ pub fn training_set(scan: &PreparedScan) -> (Vec<[f32; 3]>, Vec<u32>) {
     (positions, classes)
 }
 
-pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid, num_class: usize) -> IntegrateReport {
+pub fn fold(ctx: &UpdateContext, folds: &mut Folds, num_class: usize) {
     let (positions, classes) = training_set(ctx.scan);
     let support = match ctx.compat {
         Compat::Exact => Support::Exact,
         Compat::La3dm => Support::La3dm,
     };
     // Classes ≥ num_class only pass `check` in la3dm mode, where the original ignores them.
-    ctx.integrate(grid, support, &positions, |i| {
+    folds.add(support, positions, |i| {
         let c = classes[i] as usize;
         // A zero term still allocates the point's blocks, as the original does.
         if c < num_class {
@@ -31,5 +31,5 @@ pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid, num_class: usize) -> Inte
         } else {
             [(0, 0.0)]
         }
-    })
+    });
 }

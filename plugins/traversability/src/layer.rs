@@ -1,8 +1,7 @@
 //! The traversability layer as a map plugin.
 
 use mlmap_core::{
-    CellState, CellValue, Compat, IntegrateReport, Layer, LayerGrid, MapError, Posterior, PreparedScan, Result,
-    UpdateContext,
+    CellState, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result, UpdateContext,
 };
 
 use crate::params::{Source, TraversabilityParams};
@@ -56,8 +55,8 @@ impl Layer for TraversabilityLayer {
         Ok(())
     }
 
-    fn update(&self, ctx: &UpdateContext, grid: &mut LayerGrid) -> Result<IntegrateReport> {
-        fold(ctx, grid, &self.name, &self.params.sources)
+    fn update(&self, ctx: &UpdateContext, folds: &mut Folds) -> Result<()> {
+        fold(ctx, folds, &self.name, &self.params.sources)
     }
 
     fn posterior<'s>(&self, stats: &'s [f32]) -> Posterior<'s> {

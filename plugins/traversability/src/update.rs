@@ -11,7 +11,7 @@
 use mlmap_core::normal::probability_in_interval;
 use mlmap_core::rng::stream_id;
 use mlmap_core::voxel::{downsample, PointCloud};
-use mlmap_core::{CellState, Compat, IntegrateReport, LayerGrid, LayerView, Posterior, Result, Support, UpdateContext};
+use mlmap_core::{CellState, Compat, Folds, LayerView, Posterior, Result, Support, UpdateContext};
 use rayon::prelude::*;
 
 use crate::params::{Coupling, Source};
@@ -49,24 +49,12 @@ fn coupling_of(source: &Source) -> Coupling {
     }
 }
 
-/// Folds `(positions, traversable measurements, measurement counts)` into the grid.
-fn fold_measurements(
-    ctx: &UpdateContext,
-    grid: &mut LayerGrid,
-    support: Support,
-    positions: &[[f32; 3]],
-    y: &[f32],
-    n: &[f32],
-) -> IntegrateReport {
-    ctx.integrate(grid, support, positions, |i| [(0, y[i]), (1, n[i] - y[i])])
+/// Asks for `(positions, traversable measurements, measurement counts)` to be folded.
+fn fold_measurements(folds: &mut Folds, support: Support, positions: Vec<[f32; 3]>, y: &[f32], n: &[f32]) {
+    folds.add(support, positions, |i| [(0, y[i]), (1, n[i] - y[i])]);
 }
 
-pub fn fold_exact(
-    ctx: &UpdateContext,
-    grid: &mut LayerGrid,
-    name: &str,
-    sources: &[Source],
-) -> Result<IntegrateReport> {
+pub fn fold_exact(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &[Source]) -> Result<()> {
     let scan = ctx.scan;
     let network = scan.hits.traversability.as_deref();
     let hits: Vec<usize> = scan.in_range_hits().collect();
@@ -105,7 +93,8 @@ pub fn fold_exact(
         ys.push(y);
         ns.push(n);
     }
-    Ok(fold_measurements(ctx, grid, Support::Exact, &positions, &ys, &ns))
+    fold_measurements(folds, Support::Exact, positions, &ys, &ns);
+    Ok(())
 }
 
 /// Majority of 0/1 labels per voxel (ties to 0, the smaller id) from their mean.
@@ -117,19 +106,8 @@ fn binarize(mean: f32) -> f32 {
     }
 }
 
-pub fn fold_la3dm(
-    ctx: &UpdateContext,
-    grid: &mut LayerGrid,
-    name: &str,
-    sources: &[Source],
-) -> Result<IntegrateReport> {
+pub fn fold_la3dm(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &[Source]) -> Result<()> {
     let scan = ctx.scan;
-    let mut report = IntegrateReport::default();
-    let mut add = |r: IntegrateReport| {
-        report.pairs += r.pairs;
-        report.blocks_touched += r.blocks_touched;
-        report.blocks_created += r.blocks_created;
-    };
     let mut views = ctx.inputs.iter();
     for (s, source) in sources.iter().enumerate() {
         match source {
@@ -144,7 +122,7 @@ pub fn fold_la3dm(
                     .map(|(p, &v)| (*p, binarize(v)))
                     .unzip();
                 let n = vec![1.0; y.len()];
-                add(fold_measurements(ctx, grid, Support::La3dm, &positions, &y, &n));
+                fold_measurements(folds, Support::La3dm, positions, &y, &n);
             }
             _ => {
                 let Some(view) = views.next() else { continue };
@@ -171,19 +149,19 @@ pub fn fold_la3dm(
                     .collect();
                 let (positions, labels): (Vec<[f32; 3]>, Vec<f32>) = drawn.into_iter().flatten().unzip();
                 let cloud = PointCloud { positions, traversability: Some(labels), ..Default::default() };
-                let down = downsample(&cloud, ctx.prepare.ds_resolution)?.cloud;
+                let down = downsample(&cloud, ctx.prepare.ds_resolution)?;
                 let y: Vec<f32> = down.traversability.unwrap_or_default().into_iter().map(binarize).collect();
                 let n = vec![1.0; y.len()];
-                add(fold_measurements(ctx, grid, Support::La3dm, &down.positions, &y, &n));
+                fold_measurements(folds, Support::La3dm, down.positions, &y, &n);
             }
         }
     }
-    Ok(report)
+    Ok(())
 }
 
-pub fn fold(ctx: &UpdateContext, grid: &mut LayerGrid, name: &str, sources: &[Source]) -> Result<IntegrateReport> {
+pub fn fold(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &[Source]) -> Result<()> {
     match ctx.compat {
-        Compat::Exact => fold_exact(ctx, grid, name, sources),
-        Compat::La3dm => fold_la3dm(ctx, grid, name, sources),
+        Compat::Exact => fold_exact(ctx, folds, name, sources),
+        Compat::La3dm => fold_la3dm(ctx, folds, name, sources),
     }
 }

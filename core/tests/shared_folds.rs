@@ -1,0 +1,57 @@
+//! Layers that fold the same points share one pass (`Plan::fold` with several
+//! targets); each grid must come out exactly as if folded on its own.
+
+use mlmap_core::{
+    integrate, FoldRequest, FoldTarget, Geometry, KernelForm, KernelTable, LayerGrid, Plan, SparseKernel, Support,
+};
+
+fn points(n: usize) -> Vec<[f32; 3]> {
+    (0..n)
+        .map(|i| {
+            let f = i as f32;
+            [(f * 0.618_034).fract() * 4.0, (f * 0.414_213).fract() * 4.0, (f * 0.732_05).fract() * 1.5]
+        })
+        .collect()
+}
+
+fn bits(grid: &LayerGrid) -> Vec<(u64, Vec<u32>)> {
+    grid.sorted_keys()
+        .into_iter()
+        .map(|k| (k.0, grid.block(k).unwrap().cells().flatten().map(f32::to_bits).collect()))
+        .collect()
+}
+
+#[test]
+fn a_shared_pass_equals_separate_folds() {
+    for (res, depth, form, support) in
+        [(0.1, 3, KernelForm::Exact, Support::Exact), (0.2, 2, KernelForm::La3dm, Support::La3dm)]
+    {
+        let g = Geometry::new(res, depth).unwrap();
+        let t = KernelTable::new(&SparseKernel::new(10.0, 0.3).unwrap(), form);
+        let pts = points(3000);
+        let class = |i: usize| [((i * 7) % 5, 1.0)];
+        let beta = |i: usize| [(0, (i % 3) as f32 / 2.0), (1, 1.0 - (i % 3) as f32 / 2.0)];
+
+        let (mut alone_a, mut alone_b) =
+            (LayerGrid::new(5, g.cells_per_block()), LayerGrid::new(2, g.cells_per_block()));
+        integrate(&mut alone_a, &g, &t, support, &pts, class);
+        integrate(&mut alone_b, &g, &t, support, &pts, beta);
+
+        let (mut a, mut b) = (LayerGrid::new(5, g.cells_per_block()), LayerGrid::new(2, g.cells_per_block()));
+        let (ra, rb) = (FoldRequest::new(support, pts.clone(), class), FoldRequest::new(support, pts.clone(), beta));
+        assert!(ra.same_points(&rb));
+        let plan = Plan::new(&mut a, &g, &t, support, &pts);
+        let reports = plan.fold(
+            &mut [FoldTarget { grid: &mut a, request: &ra }, FoldTarget { grid: &mut b, request: &rb }],
+            &g,
+            &t,
+        );
+        assert_eq!(reports.len(), 2);
+        assert_eq!(reports[0].pairs, reports[1].pairs);
+        assert!(!alone_a.is_empty());
+        assert_eq!(bits(&a), bits(&alone_a), "{support:?}: the 5-channel grid");
+        assert_eq!(bits(&b), bits(&alone_b), "{support:?}: the 2-channel grid");
+        // Planes exist only for channels the points named.
+        assert!(a.planes() < a.len() * 5);
+    }
+}
