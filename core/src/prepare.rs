@@ -86,6 +86,16 @@ fn free_samples(origin: [f32; 3], hit: [f32; 3], step: f64, with_origin: bool) -
     with_origin.then_some(origin).into_iter().chain(along.map(at)).chain(last)
 }
 
+/// What preparation does with one return.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Fate {
+    Keep,
+    NonFinite,
+    /// Beyond `max_range` (dropped before downsampling in `exact`).
+    Far,
+    OutsideKeys,
+}
+
 /// Prepares one scan. Fails, touching nothing, on mismatched channels or
 /// points outside the key range.
 pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Geometry) -> Result<PreparedScan> {
@@ -128,9 +138,22 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
     };
     let range_first = params.compat == Compat::Exact;
     let finite = |p: &[f32; 3]| p.iter().all(|v| v.is_finite());
-    let keep: Vec<usize> =
-        (0..n).into_par_iter().filter(|&i| finite(&world[i]) && (!range_first || within(&world[i]))).collect();
-    if let Some(&bad) = keep.par_iter().find_first(|&&i| !geometry.in_range(world[i])) {
+    // What becomes of each return; dropped far returns never fail the key-range check.
+    let fate: Vec<Fate> = world
+        .par_iter()
+        .map(|p| {
+            if !finite(p) {
+                Fate::NonFinite
+            } else if range_first && !within(p) {
+                Fate::Far
+            } else if !geometry.in_range(*p) {
+                Fate::OutsideKeys
+            } else {
+                Fate::Keep
+            }
+        })
+        .collect();
+    if let Some(bad) = fate.par_iter().position_first(|&f| f == Fate::OutsideKeys) {
         let p = world[bad];
         return Err(MapError::BadScan {
             scan: sequence,
@@ -143,7 +166,8 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
             ),
         });
     }
-    let dropped_non_finite = world.par_iter().filter(|p| !finite(p)).count();
+    let dropped_non_finite = fate.par_iter().filter(|&&f| f == Fate::NonFinite).count();
+    let keep: Vec<usize> = fate.par_iter().enumerate().filter(|(_, &f)| f == Fate::Keep).map(|(i, _)| i).collect();
     let pick_f = |v: &Vec<f32>| keep.par_iter().map(|&i| v[i]).collect::<Vec<f32>>();
     let raw = PointCloud {
         positions: keep.par_iter().map(|&i| world[i]).collect(),

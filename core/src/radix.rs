@@ -1,10 +1,12 @@
 //! Stable LSD radix sort of integer keys: linear time for the voxel keys of a
 //! scan, where a comparison sort was the dominant cost.
 
-const DIGIT_BITS: u32 = 11;
-const BUCKETS: usize = 1 << DIGIT_BITS;
-
 use rayon::prelude::*;
+
+/// 8-bit digits: four passes over a scan's ~29-bit voxel keys beat three
+/// 11-bit ones, whose 2048 scattered write streams miss the caches.
+const DIGIT_BITS: u32 = 8;
+const BUCKETS: usize = 1 << DIGIT_BITS;
 
 /// Indices grouped by equal key, groups in increasing key order, indices in
 /// increasing order inside a group (so the result is deterministic). Group `g`
