@@ -195,6 +195,7 @@ impl FoldRequest {
         &self.positions
     }
 
+    #[inline(always)]
     fn terms_of(&self, point: usize) -> &[(u32, f32)] {
         &self.terms[point * self.stride..(point + 1) * self.stride]
     }
@@ -613,10 +614,61 @@ impl SlotCache {
     }
 }
 
-/// The first `N` items of `items`, which has at least `N`.
-#[inline(always)]
-fn fixed<const N: usize>(mut items: impl Iterator<Item = (usize, f32)>) -> [(usize, f32); N] {
-    std::array::from_fn(|_| items.next().expect("N terms"))
+/// Where a block job's points' terms go: target `r`'s planes start at
+/// `offsets[r]` among the job's, in the order of `named[r]`.
+struct TermPlanes<'a, 'n> {
+    requests: &'a [&'a FoldRequest],
+    named: &'a [&'n Channels],
+    offsets: &'a [usize],
+}
+
+impl TermPlanes<'_, '_> {
+    /// Point `i`'s terms over every target, each with its plane among the job's.
+    #[inline(always)]
+    fn write(&self, i: usize, out: &mut [(usize, f32)]) {
+        let mut k = 0;
+        for (r, q) in self.requests.iter().enumerate() {
+            for &(c, v) in q.terms_of(i) {
+                let plane = self.named[r].iter().position(|&n| n == c).expect("named channel");
+                out[k] = (self.offsets[r] + plane, v);
+                k += 1;
+            }
+        }
+    }
+}
+
+/// Each point's terms with their planes among a block job's.
+trait PointTerms {
+    type Terms: AsRef<[(usize, f32)]>;
+    fn of(&self, point: usize) -> Self::Terms;
+}
+
+/// Exactly `N` terms per point, in an array.
+struct Fixed<'a, const N: usize>(&'a TermPlanes<'a, 'a>);
+
+impl<const N: usize> PointTerms for Fixed<'_, N> {
+    type Terms = [(usize, f32); N];
+
+    #[inline(always)]
+    fn of(&self, point: usize) -> Self::Terms {
+        let mut out = [(0, 0.0); N];
+        self.0.write(point, &mut out);
+        out
+    }
+}
+
+/// Any number of terms per point.
+struct AnyCount<'a>(&'a TermPlanes<'a, 'a>, usize);
+
+impl PointTerms for AnyCount<'_> {
+    type Terms = SmallVec<[(usize, f32); 8]>;
+
+    #[inline(always)]
+    fn of(&self, point: usize) -> Self::Terms {
+        let mut out = smallvec::smallvec![(0, 0.0); self.1];
+        self.0.write(point, &mut out);
+        out
+    }
 }
 
 /// One block's share of an integration.
@@ -639,38 +691,28 @@ impl Fold<'_> {
         weight: impl Fn(f32) -> f32,
         weight_row: impl Fn([f32; WHOLE_ROW]) -> [f32; WHOLE_ROW],
     ) {
-        let named = &job.named;
-        // Target `r`'s planes start after those of the targets before it.
         let mut offsets: SmallVec<[usize; 2]> = SmallVec::new();
-        named.iter().fold(0, |at, n| {
+        job.named.iter().fold(0, |at, n| {
             offsets.push(at);
             at + n.len()
         });
-        let offsets = &offsets;
-        // Point `i`'s terms over every target, each with its plane among the job's.
-        let terms = |i: usize| {
-            requests.iter().enumerate().flat_map(move |(r, q)| {
-                q.terms_of(i)
-                    .iter()
-                    .map(move |&(c, v)| (offsets[r] + named[r].iter().position(|&n| n == c).expect("named channel"), v))
-            })
-        };
+        let resolve = TermPlanes { requests, named: &job.named, offsets: &offsets };
         let planes = &mut *job.planes;
         // A fixed term count (the usual case) lets the compiler unroll the term loop.
         match requests.iter().map(|q| q.stride).sum::<usize>() {
-            1 => self.add(planes, points, |i| fixed::<1>(terms(i)), weight, weight_row),
-            2 => self.add(planes, points, |i| fixed::<2>(terms(i)), weight, weight_row),
-            3 => self.add(planes, points, |i| fixed::<3>(terms(i)), weight, weight_row),
-            4 => self.add(planes, points, |i| fixed::<4>(terms(i)), weight, weight_row),
-            _ => self.add(planes, points, |i| terms(i).collect::<SmallVec<[_; 8]>>(), weight, weight_row),
+            1 => self.add(planes, points, Fixed::<1>(&resolve), weight, weight_row),
+            2 => self.add(planes, points, Fixed::<2>(&resolve), weight, weight_row),
+            3 => self.add(planes, points, Fixed::<3>(&resolve), weight, weight_row),
+            4 => self.add(planes, points, Fixed::<4>(&resolve), weight, weight_row),
+            n => self.add(planes, points, AnyCount(&resolve, n), weight, weight_row),
         }
     }
 
-    fn add<Terms: AsRef<[(usize, f32)]>>(
+    fn add(
         &self,
         planes: &mut [&mut [f32]],
         points: &[u32],
-        terms_of: impl Fn(usize) -> Terms,
+        terms_of: impl PointTerms,
         weight: impl Fn(f32) -> f32,
         weight_row: impl Fn([f32; WHOLE_ROW]) -> [f32; WHOLE_ROW],
     ) {
@@ -709,7 +751,7 @@ impl Fold<'_> {
                     sq[a][l] = d * d;
                 }
             }
-            let terms = terms_of(i);
+            let terms = terms_of.of(i);
             let [(xl, xh), (yl, yh), (zl, zh)] = range;
             for lz in zl..zh {
                 let z2 = sq[2][lz];
