@@ -1,6 +1,7 @@
 //! Criterion benchmarks of one scan's preparation and layer updates on
 //! SemanticKITTI 08 (`../shared/data`), for the configurations of
-//! `docs/benchmarks.md`. Run: `cargo bench --bench map_core [-- FILTER]`.
+//! `docs/benchmarks.md`: preparation, the first layer's plan (pair generation
+//! and grouping) and the layer updates. Run: `cargo bench --bench map_core [-- FILTER]`.
 //!
 //! Each update runs on a copy of a map that already holds the first scans,
 //! as in the steady state of `mlmap bench`.
@@ -9,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use mlmap::{config, dataset, setup};
-use mlmap_core::{prepare, Map, PreparedScan, Scan};
+use mlmap_core::{prepare, Compat, KernelForm, KernelTable, Map, Plan, PreparedScan, Scan, Support};
 
 const WARM_SCANS: usize = 4;
 
@@ -57,6 +58,27 @@ fn bench_case(c: &mut Criterion, name: &str, method: &str, dataset: &str, sets: 
     group.sample_size(20);
     group.bench_function("prepare", |b| {
         b.iter(|| prepare(&case.scan, map.scans(), &map.params().prepare, map.geometry()).expect("prepares"))
+    });
+    // Pair generation and grouping for the semantic layer's training points
+    // (in-range hits and free samples), into a copy of the warm grid.
+    let positions: Vec<[f32; 3]> =
+        prepared.in_range_hits().map(|i| prepared.hits.positions[i]).chain(prepared.free.iter().copied()).collect();
+    let form = match map.params().compat() {
+        Compat::Exact => KernelForm::Exact,
+        Compat::La3dm => KernelForm::La3dm,
+    };
+    let table = KernelTable::new(&map.params().kernel, form);
+    let support = if form == KernelForm::Exact { Support::Exact } else { Support::La3dm };
+    let (_, grid) = map.layers().next().expect("a layer");
+    group.bench_function("plan", |b| {
+        b.iter_batched(
+            || grid.clone(),
+            |mut g| {
+                let plan = Plan::new(&mut g, map.geometry(), &table, support, &positions);
+                (g, plan)
+            },
+            BatchSize::LargeInput,
+        )
     });
     group.bench_function("layers", |b| {
         b.iter_batched(

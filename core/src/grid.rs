@@ -88,8 +88,15 @@ impl<'a> BlockStats<'a> {
 
     /// Every cell's statistics, by linear index.
     pub fn cells(&self) -> impl Iterator<Item = CellStats> + 'a {
-        let b = *self;
-        (0..self.grid.cells_per_block).map(move |i| b.cell(i))
+        // Each plane is found once for the whole block, not once per cell.
+        let planes: SmallVec<[&'a [f32]; 24]> = (0..self.planes.len()).map(|c| self.plane(c)).collect();
+        (0..self.grid.cells_per_block).map(move |i| {
+            let mut stats = CellStats::from_elem(0.0, planes.len());
+            for (s, p) in stats.iter_mut().zip(&planes) {
+                *s = p[i];
+            }
+            stats
+        })
     }
 
     /// One channel of every cell (zeros if the block has no evidence for it).

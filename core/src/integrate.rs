@@ -122,7 +122,7 @@ impl<'a> Reach<'a> {
             for y in 0..count[1] {
                 let zy = near[2][z] + near[1][y];
                 for x in 0..count[0] {
-                    if self.table.at_sq(zy + near[0][x]) > 0.0 {
+                    if self.table.positive_sq(zy + near[0][x]) {
                         let b = BlockCoord([first[0] + x as i32, first[1] + y as i32, first[2] + z as i32]);
                         emit(b.key());
                     }
@@ -328,22 +328,45 @@ impl Plan {
         let pair_count: usize = chunks.iter().map(|c| c.pairs.len()).sum();
 
         // 3. Counting sort by slot; stable, so each block sees its points in index
-        //    order. It is serial; the points' lattice reach is computed beside it.
+        //    order. The chunks are split into one part per thread: parts count
+        //    their slots, then each writes into its own runs of the output (slot
+        //    by slot, parts in order inside a slot), as a serial pass would.
+        //    The points' lattice reach is computed beside it.
         let blocks = grid.len();
         let group = || {
+            let parts = rayon::current_num_threads().clamp(1, 8).min(chunks.len().max(1));
+            let per_part = chunks.len().div_ceil(parts).max(1);
+            let counts: Vec<Vec<u32>> = chunks
+                .par_chunks(per_part)
+                .map(|part| {
+                    let mut c = vec![0u32; blocks];
+                    for &(s, _) in part.iter().flat_map(|c| &c.pairs) {
+                        c[s as usize] += 1;
+                    }
+                    c
+                })
+                .collect();
             let mut start = vec![0u32; blocks + 1];
-            for &(s, _) in chunks.iter().flat_map(|c| &c.pairs) {
-                start[s as usize + 1] += 1;
+            for s in 0..blocks {
+                start[s + 1] = start[s] + counts.iter().map(|c| c[s]).sum::<u32>();
             }
-            for i in 0..blocks {
-                start[i + 1] += start[i];
-            }
-            let mut fill = start.clone();
             let mut order = vec![0u32; pair_count];
-            for &(s, i) in chunks.iter().flat_map(|c| &c.pairs) {
-                order[fill[s as usize] as usize] = i;
-                fill[s as usize] += 1;
+            let mut runs: Vec<Vec<&mut [u32]>> = counts.iter().map(|_| Vec::with_capacity(blocks)).collect();
+            let mut rest: &mut [u32] = &mut order;
+            for s in 0..blocks {
+                for (p, c) in counts.iter().enumerate() {
+                    let (run, tail) = std::mem::take(&mut rest).split_at_mut(c[s] as usize);
+                    runs[p].push(run);
+                    rest = tail;
+                }
             }
+            chunks.par_chunks(per_part).zip(runs.par_iter_mut()).for_each(|(part, runs)| {
+                let mut fill = vec![0usize; blocks];
+                for &(s, i) in part.iter().flat_map(|c| &c.pairs) {
+                    runs[s as usize][fill[s as usize]] = i;
+                    fill[s as usize] += 1;
+                }
+            });
             (start, order)
         };
         let reach_of = || {

@@ -79,6 +79,8 @@ pub struct KernelTable {
     /// `k` at the interval ends. Fixed length, so the clamped index of
     /// `interpolate` needs no bounds check.
     values: Box<[f32; TABLE_INTERVALS + 3]>,
+    /// Tabulated form: `at_sq(d²) > 0` exactly when `d² < positive_below`.
+    positive_below: Option<f32>,
 }
 
 impl KernelTable {
@@ -97,11 +99,44 @@ impl KernelTable {
                 }
             })
             .collect();
-        KernelTable {
+        let mut table = KernelTable {
             direct: (form == KernelForm::La3dm).then_some(*kernel),
             ell_sq: ell_sq as f32,
             scale: TABLE_INTERVALS as f32 / ell_sq as f32,
             values: values.into_boxed_slice().try_into().expect("one value per interval end"),
+            positive_below: None,
+        };
+        if table.direct.is_none() {
+            table.positive_below = Some(table.first_zero());
+        }
+        table
+    }
+
+    /// The smallest `d² ≥ 0` where the tabulated kernel is 0. The table is
+    /// positive below the support's end and the interpolation does not
+    /// increase with `d²` (each step rounds monotonically), so the kernel is
+    /// positive exactly below it. Found by bisection over the bit patterns of
+    /// non-negative floats, which order like the floats.
+    fn first_zero(&self) -> f32 {
+        let (mut lo, mut hi) = (0u32, self.ell_sq.to_bits());
+        debug_assert!(self.at_sq(0.0) > 0.0 && self.at_sq(self.ell_sq) == 0.0);
+        while hi - lo > 1 {
+            let mid = lo + (hi - lo) / 2;
+            if self.at_sq(f32::from_bits(mid)) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        f32::from_bits(hi)
+    }
+
+    /// Whether `k(d²) > 0`, without evaluating it where the table allows.
+    #[inline]
+    pub fn positive_sq(&self, d2: f32) -> bool {
+        match self.positive_below {
+            Some(t) => d2 < t,
+            None => self.at_sq(d2) > 0.0,
         }
     }
 
@@ -193,6 +228,21 @@ mod tests {
             assert_eq!(k.value(d), 0.0);
             assert_eq!(k.value_la3dm(d as f32), 0.0);
         }
+    }
+
+    #[test]
+    fn the_positive_test_agrees_with_the_kernel() {
+        for (sf2, ell) in [(1.0, 1.0), (10.0, 0.3), (0.5, 0.15)] {
+            let t = KernelTable::new(&SparseKernel::new(sf2, ell).unwrap(), KernelForm::Exact);
+            let edge = t.positive_below.unwrap();
+            let near = (edge.to_bits() - 5000..edge.to_bits() + 5000).map(f32::from_bits);
+            let spread = (0..200_000).map(|i| i as f32 / 200_000.0 * 1.2 * t.support_sq());
+            for d2 in near.chain(spread).chain([0.0, f32::NAN, f32::INFINITY]) {
+                assert_eq!(t.positive_sq(d2), t.at_sq(d2) > 0.0, "d² = {d2} (sf2 {sf2}, ell {ell})");
+            }
+        }
+        let la3dm = KernelTable::new(&SparseKernel::new(10.0, 0.3).unwrap(), KernelForm::La3dm);
+        assert!(la3dm.positive_below.is_none());
     }
 
     #[test]
