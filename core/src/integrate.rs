@@ -402,11 +402,16 @@ impl Plan {
     /// Folds each target's request (all for the planned points) into its grid,
     /// allocating the planned blocks a grid lacks (in key order) and the planes
     /// the points name. Each block is folded by one task, for all targets at
-    /// once: the kernel is evaluated once per cell. Targets must be distinct grids.
+    /// once: the kernel is evaluated once per cell.
     pub fn fold(&self, targets: &mut [FoldTarget], geometry: &Geometry, table: &KernelTable) -> Vec<IntegrateReport> {
         let blocks = self.keys.len();
         let points_of = |b: usize| &self.order[self.start[b] as usize..self.start[b + 1] as usize];
         let requests: Vec<&FoldRequest> = targets.iter().map(|t| t.request).collect();
+        // The points themselves are compared where the plan is looked up (`PlanCache::plan_for`).
+        assert!(
+            requests.iter().all(|r| r.support == self.support && r.positions.len() == self.positions.len()),
+            "a fold request for other points than the plan's"
+        );
         debug_assert!(requests.iter().all(|r| self.is_for(r.support, &r.positions)), "requests for other points");
         let mut reports = Vec::with_capacity(targets.len());
         let mut named: Vec<Vec<Channels>> = Vec::with_capacity(targets.len());
