@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use mlmap::{config, dataset, setup};
-use mlmap_core::{prepare, Compat, KernelForm, KernelTable, Map, Plan, PreparedScan, Scan, Support};
+use mlmap_core::{prepare, Map, Plan, PreparedScan, Scan, Support};
 
 const WARM_SCANS: usize = 4;
 
@@ -63,18 +63,13 @@ fn bench_case(c: &mut Criterion, name: &str, method: &str, dataset: &str, sets: 
     // (in-range hits and free samples), into a copy of the warm grid.
     let positions: Vec<[f32; 3]> =
         prepared.in_range_hits().map(|i| prepared.hits.positions[i]).chain(prepared.free.iter().copied()).collect();
-    let form = match map.params().compat() {
-        Compat::Exact => KernelForm::Exact,
-        Compat::La3dm => KernelForm::La3dm,
-    };
-    let table = KernelTable::new(&map.params().kernel, form);
-    let support = if form == KernelForm::Exact { Support::Exact } else { Support::La3dm };
+    let (table, support) = (map.kernel_table(), Support::from(map.params().compat()));
     let (_, grid) = map.layers().next().expect("a layer");
     group.bench_function("plan", |b| {
         b.iter_batched(
             || grid.clone(),
             |mut g| {
-                let plan = Plan::new(&mut g, map.geometry(), &table, support, &positions);
+                let plan = Plan::new(&mut g, map.geometry(), table, support, &positions);
                 (g, plan)
             },
             BatchSize::LargeInput,

@@ -191,9 +191,15 @@ impl LayerGrid {
         self.index.get(&key).copied()
     }
 
-    fn plane_data(&self, plane: u32) -> &[f32] {
+    /// The arena of a plane and its floats there.
+    fn place(&self, plane: u32) -> (usize, std::ops::Range<usize>) {
         let (arena, i) = (plane as usize / self.planes_per_arena, plane as usize % self.planes_per_arena);
-        &self.arenas[arena].floats()[i * self.cells_per_block..(i + 1) * self.cells_per_block]
+        (arena, i * self.cells_per_block..(i + 1) * self.cells_per_block)
+    }
+
+    fn plane_data(&self, plane: u32) -> &[f32] {
+        let (arena, floats) = self.place(plane);
+        &self.arenas[arena].floats()[floats]
     }
 
     fn slot_planes(&self, slot: u32) -> &[u32] {
@@ -246,10 +252,9 @@ impl LayerGrid {
 
     /// One channel of a block's cells, for writing (allocated if absent).
     pub fn plane_mut(&mut self, slot: u32, channel: usize) -> &mut [f32] {
-        let p = self.plane_or_insert(slot, channel) as usize;
-        let (arena, i) = (p / self.planes_per_arena, p % self.planes_per_arena);
-        let n = self.cells_per_block;
-        &mut self.arenas[arena].floats_mut()[i * n..(i + 1) * n]
+        let plane = self.plane_or_insert(slot, channel);
+        let (arena, floats) = self.place(plane);
+        &mut self.arenas[arena].floats_mut()[floats]
     }
 
     /// Mutable planes for `(slot, channel)` pairs, in that order, allocating
@@ -265,16 +270,14 @@ impl LayerGrid {
             assert!(taken[word] & bit == 0, "plane {p} requested twice");
             taken[word] |= bit;
         }
-        let n = self.cells_per_block;
-        let per_arena = self.planes_per_arena;
         let bases: Vec<*mut f32> = self.arenas.iter_mut().map(|a| a.floats_mut().as_mut_ptr()).collect();
         ids.iter()
             .map(|&p| {
-                let (arena, i) = (p as usize / per_arena, p as usize % per_arena);
-                // SAFETY: plane `p` is `n` floats inside arena `arena` (arenas hold
-                // `per_arena` planes); the ids are distinct (checked above), so the
-                // slices are disjoint; they borrow `self` mutably for their lifetime.
-                unsafe { std::slice::from_raw_parts_mut(bases[arena].add(i * n), n) }
+                let (arena, floats) = self.place(p);
+                // SAFETY: `floats` lies inside arena `arena` (arenas hold
+                // `planes_per_arena` planes); the ids are distinct (checked above), so
+                // the slices are disjoint; they borrow `self` mutably for their lifetime.
+                unsafe { std::slice::from_raw_parts_mut(bases[arena].add(floats.start), floats.len()) }
             })
             .collect()
     }

@@ -8,9 +8,11 @@
 use rayon::prelude::*;
 use smallvec::SmallVec;
 
+use crate::compat::Compat;
 use crate::geometry::{floor_i64, BlockCoord, BlockKey, Geometry};
 use crate::grid::LayerGrid;
 use crate::kernel::KernelTable;
+use crate::radix::scatter_by_bucket;
 
 /// Which (point, cell) pairs contribute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -22,6 +24,16 @@ pub enum Support {
     /// boxes: a point on a face is in both blocks) and their 6 face
     /// neighbours; every such block is allocated, evidence or not.
     La3dm,
+}
+
+impl From<Compat> for Support {
+    /// The support each inference mode uses.
+    fn from(compat: Compat) -> Self {
+        match compat {
+            Compat::Exact => Support::Exact,
+            Compat::La3dm => Support::La3dm,
+        }
+    }
 }
 
 /// What one integration did.
@@ -327,46 +339,20 @@ impl Plan {
         }
         let pair_count: usize = chunks.iter().map(|c| c.pairs.len()).sum();
 
-        // 3. Counting sort by slot; stable, so each block sees its points in index
-        //    order. The chunks are split into one part per thread: parts count
-        //    their slots, then each writes into its own runs of the output (slot
-        //    by slot, parts in order inside a slot), as a serial pass would.
-        //    The points' lattice reach is computed beside it.
+        // 3. Counting sort by slot, one part of the chunks per thread; stable, so
+        //    each block sees its points in index order. The points' lattice reach
+        //    is computed beside it.
         let blocks = grid.len();
         let group = || {
-            let parts = rayon::current_num_threads().clamp(1, 8).min(chunks.len().max(1));
-            let per_part = chunks.len().div_ceil(parts).max(1);
-            let counts: Vec<Vec<u32>> = chunks
-                .par_chunks(per_part)
-                .map(|part| {
-                    let mut c = vec![0u32; blocks];
-                    for &(s, _) in part.iter().flat_map(|c| &c.pairs) {
-                        c[s as usize] += 1;
-                    }
-                    c
-                })
-                .collect();
-            let mut start = vec![0u32; blocks + 1];
-            for s in 0..blocks {
-                start[s + 1] = start[s] + counts.iter().map(|c| c[s]).sum::<u32>();
-            }
+            let per_part = chunks.len().div_ceil(rayon::current_num_threads().clamp(1, 8)).max(1);
+            let parts: Vec<&[ChunkPairs]> = chunks.chunks(per_part).collect();
             let mut order = vec![0u32; pair_count];
-            let mut runs: Vec<Vec<&mut [u32]>> = counts.iter().map(|_| Vec::with_capacity(blocks)).collect();
-            let mut rest: &mut [u32] = &mut order;
-            for s in 0..blocks {
-                for (p, c) in counts.iter().enumerate() {
-                    let (run, tail) = std::mem::take(&mut rest).split_at_mut(c[s] as usize);
-                    runs[p].push(run);
-                    rest = tail;
-                }
-            }
-            chunks.par_chunks(per_part).zip(runs.par_iter_mut()).for_each(|(part, runs)| {
-                let mut fill = vec![0usize; blocks];
-                for &(s, i) in part.iter().flat_map(|c| &c.pairs) {
-                    runs[s as usize][fill[s as usize]] = i;
-                    fill[s as usize] += 1;
-                }
-            });
+            let start = scatter_by_bucket(
+                &parts,
+                blocks,
+                |&part| part.iter().flat_map(|c| &c.pairs).map(|&(s, i)| (s as usize, i)),
+                &mut order,
+            );
             (start, order)
         };
         let reach_of = || {
@@ -377,7 +363,7 @@ impl Plan {
         let slots: Vec<u32> = (0..blocks as u32).filter(|&s| start[s as usize + 1] > start[s as usize]).collect();
         let mut group_start = Vec::with_capacity(slots.len() + 1);
         group_start.push(0);
-        group_start.extend(slots.iter().map(|&s| start[s as usize + 1]));
+        group_start.extend(slots.iter().map(|&s| start[s as usize + 1] as u32));
 
         Plan {
             support,
@@ -566,10 +552,10 @@ struct BlockJob<'g, 'n> {
     planes: &'g mut [&'g mut [f32]],
 }
 
-/// The plans made while one scan is folded, for the layers that come after.
+/// The plans made while one scan is folded, for the folds that come after.
 #[derive(Default)]
 pub struct PlanCache {
-    plans: Vec<std::sync::Arc<Plan>>,
+    plans: Vec<Plan>,
 }
 
 impl PlanCache {
@@ -581,13 +567,15 @@ impl PlanCache {
         table: &KernelTable,
         support: Support,
         positions: &[[f32; 3]],
-    ) -> std::sync::Arc<Plan> {
-        if let Some(p) = self.plans.iter().find(|p| p.is_for(support, positions)) {
-            return p.clone();
-        }
-        let plan = std::sync::Arc::new(Plan::new(grid, geometry, table, support, positions));
-        self.plans.push(plan.clone());
-        plan
+    ) -> &Plan {
+        let at = match self.plans.iter().position(|p| p.is_for(support, positions)) {
+            Some(at) => at,
+            None => {
+                self.plans.push(Plan::new(grid, geometry, table, support, positions));
+                self.plans.len() - 1
+            }
+        };
+        &self.plans[at]
     }
 }
 

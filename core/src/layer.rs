@@ -97,9 +97,7 @@ pub struct LayerView<'a> {
 impl<'a> LayerView<'a> {
     /// Statistics of the cell containing `p`, if its block is allocated.
     pub fn stats_at(&self, p: [f32; 3]) -> Option<CellStats> {
-        let cell = self.geometry.cell_of_f32(p).ok()?;
-        let (block, local) = self.geometry.locate(cell);
-        self.grid.cell(block.key(), local)
+        self.reader().stats_at(p)
     }
 
     /// A reader for a run of nearby points (a scan's voxel order), which looks

@@ -98,6 +98,44 @@ pub struct Map {
     layers: Vec<Box<dyn Layer>>,
     grids: Vec<LayerGrid>,
     scans: u64,
+    schedule: Schedule,
+}
+
+/// When each layer (in update order) runs and is folded within a scan.
+struct Schedule {
+    /// The layers each one reads, by index.
+    reads: Vec<Vec<usize>>,
+    /// 0 for a layer that reads none, else one more than the highest level it reads.
+    level: Vec<usize>,
+    /// The level before which a layer's folds must have run: the lowest level
+    /// that reads it, or one past the last for a layer nobody reads.
+    due: Vec<usize>,
+}
+
+impl Schedule {
+    /// For layers already in dependency order.
+    fn new(layers: &[Box<dyn Layer>]) -> Schedule {
+        let reads: Vec<Vec<usize>> = layers
+            .iter()
+            .map(|l| {
+                let names = l.reads();
+                (0..layers.len()).filter(|&j| names.iter().any(|r| r == layers[j].name())).collect()
+            })
+            .collect();
+        let mut level: Vec<usize> = Vec::with_capacity(layers.len());
+        for r in &reads {
+            level.push(r.iter().map(|&j| level[j] + 1).max().unwrap_or(0));
+        }
+        let after_last = level.iter().max().map_or(0, |m| m + 1);
+        let due = (0..layers.len())
+            .map(|i| (0..layers.len()).filter(|&j| reads[j].contains(&i)).map(|j| level[j]).min().unwrap_or(after_last))
+            .collect();
+        Schedule { reads, level, due }
+    }
+
+    fn levels(&self) -> usize {
+        self.level.iter().max().map_or(0, |m| m + 1)
+    }
 }
 
 fn dependency_order(layers: &[Box<dyn Layer>]) -> Result<Vec<usize>> {
@@ -200,7 +238,8 @@ impl Map {
             Compat::La3dm => KernelForm::La3dm,
         };
         let table = KernelTable::new(&params.kernel, form);
-        Ok(Map { params, table, layers, grids, scans })
+        let schedule = Schedule::new(&layers);
+        Ok(Map { params, table, layers, grids, scans, schedule })
     }
 
     pub fn params(&self) -> &MapParams {
@@ -209,6 +248,11 @@ impl Map {
 
     pub fn geometry(&self) -> &Geometry {
         &self.params.geometry
+    }
+
+    /// The kernel of this map's parameters and inference mode.
+    pub fn kernel_table(&self) -> &KernelTable {
+        &self.table
     }
 
     pub fn scans(&self) -> u64 {
@@ -253,28 +297,17 @@ impl Map {
             folds: Vec::new(),
         };
         let mut plans = PlanCache::default();
-        let levels = self.levels();
-        let last = levels.iter().copied().max().unwrap_or(0);
-        // A layer's folds run before the first level that reads it, and as late
-        // as that allows: layers that fold the same points then share a pass.
-        let due: Vec<usize> = (0..self.layers.len())
-            .map(|i| {
-                let name = self.layers[i].name();
-                let readers = (0..self.layers.len()).filter(|&j| self.layers[j].reads().iter().any(|r| r == name));
-                readers.map(|j| levels[j]).min().unwrap_or(last + 1)
-            })
-            .collect();
         let mut pending: Vec<(usize, FoldRequest)> = Vec::new();
-        for level in 0..=last {
+        for level in 0..self.schedule.levels() {
             // Every layer of a level reads only lower levels, which are folded.
-            for i in (0..self.layers.len()).filter(|&i| levels[i] == level) {
+            for i in (0..self.layers.len()).filter(|&i| self.schedule.level[i] == level) {
                 let layer = &*self.layers[i];
-                let inputs = layer
-                    .reads()
+                let inputs = self.schedule.reads[i]
                     .iter()
-                    .map(|r| {
-                        let j = self.layers.iter().position(|l| l.name() == r).expect("dependency order checked");
-                        LayerView { layer: &*self.layers[j], grid: &self.grids[j], geometry: &self.params.geometry }
+                    .map(|&j| LayerView {
+                        layer: &*self.layers[j],
+                        grid: &self.grids[j],
+                        geometry: &self.params.geometry,
                     })
                     .collect();
                 let ctx = UpdateContext {
@@ -292,7 +325,10 @@ impl Map {
                 report.layers[i].ms = start.elapsed().as_secs_f64() * 1e3;
                 pending.extend(folds.into_requests().into_iter().map(|r| (i, r)));
             }
-            let (now, later): (Vec<_>, Vec<_>) = pending.into_iter().partition(|(i, _)| due[*i] <= level + 1);
+            // A layer's folds run before the first level that reads it, and as late
+            // as that allows: layers that fold the same points then share a pass.
+            let (now, later): (Vec<_>, Vec<_>) =
+                pending.into_iter().partition(|(i, _)| self.schedule.due[*i] <= level + 1);
             pending = later;
             self.run_folds(&now, &mut plans, &mut report);
         }
@@ -331,23 +367,6 @@ impl Map {
             fold.ms = start.elapsed().as_secs_f64() * 1e3;
             report.folds.push(fold);
         }
-    }
-
-    /// Each layer's dependency level: 0 if it reads no layer, else one more
-    /// than the highest level it reads.
-    fn levels(&self) -> Vec<usize> {
-        let mut levels: Vec<usize> = Vec::with_capacity(self.layers.len());
-        for l in &self.layers {
-            let read = l.reads();
-            let below = self.layers[..levels.len()]
-                .iter()
-                .zip(&levels)
-                .filter(|(m, _)| read.iter().any(|r| r == m.name()))
-                .map(|(_, &lv)| lv + 1)
-                .max();
-            levels.push(below.unwrap_or(0));
-        }
-        levels
     }
 
     /// Every layer's value at the cell containing `p`.

@@ -1,5 +1,6 @@
 //! Stable LSD radix sort of integer keys: linear time for the voxel keys of a
-//! scan, where a comparison sort was the dominant cost.
+//! scan, where a comparison sort was the dominant cost; and the stable,
+//! parallel counting sort it is made of.
 
 use rayon::prelude::*;
 
@@ -44,10 +45,63 @@ fn bits(v: u64) -> u32 {
 /// Below this many items a sort pass runs on one thread.
 const PARALLEL_MIN: usize = 1 << 14;
 
-/// Sorts `items` stably by bits `[from, to)` of `key(item)`. Each pass splits
-/// the items into one part per thread: parts count their digits, then each
-/// writes its items into its own runs of the output (bucket by bucket, parts in
-/// order inside a bucket), so the result is that of a serial pass.
+/// A stable counting sort into `out`: each of `parts`, in order, yields its
+/// `(bucket, item)`s. Parts count their buckets (in parallel), then each writes
+/// its items into its own runs of `out` (bucket by bucket, parts in order
+/// inside a bucket), so the result is that of one serial pass whatever the
+/// number of parts. Returns where each bucket starts in `out`, and the end.
+///
+/// # Panics
+/// If the parts do not yield exactly `out.len()` items, or a bucket ≥ `buckets`.
+pub fn scatter_by_bucket<P, T, I>(
+    parts: &[P],
+    buckets: usize,
+    items: impl Fn(&P) -> I + Sync,
+    out: &mut [T],
+) -> Vec<usize>
+where
+    P: Sync,
+    T: Send,
+    I: Iterator<Item = (usize, T)>,
+{
+    let counts: Vec<Vec<usize>> = parts
+        .par_iter()
+        .map(|part| {
+            let mut c = vec![0usize; buckets];
+            for (b, _) in items(part) {
+                c[b] += 1;
+            }
+            c
+        })
+        .collect();
+    let mut starts = Vec::with_capacity(buckets + 1);
+    starts.push(0);
+    for b in 0..buckets {
+        starts.push(starts[b] + counts.iter().map(|c| c[b]).sum::<usize>());
+    }
+    assert_eq!(starts[buckets], out.len(), "the parts yield one item per output slot");
+    // Cut the output into the (bucket, part) runs, in that order.
+    let mut runs: Vec<Vec<&mut [T]>> = counts.iter().map(|_| Vec::with_capacity(buckets)).collect();
+    let mut rest: &mut [T] = out;
+    for b in 0..buckets {
+        for (p, c) in counts.iter().enumerate() {
+            let (run, tail) = std::mem::take(&mut rest).split_at_mut(c[b]);
+            runs[p].push(run);
+            rest = tail;
+        }
+    }
+    parts.par_iter().zip(runs.par_iter_mut()).for_each(|(part, runs)| {
+        let mut fill = vec![0usize; buckets];
+        for (b, t) in items(part) {
+            runs[b][fill[b]] = t;
+            fill[b] += 1;
+        }
+    });
+    starts
+}
+
+/// Sorts `items` stably by bits `[from, to)` of `key(item)`, one digit per
+/// [`scatter_by_bucket`] pass with one part per thread.
 fn radix_sort<T: Copy + Default + Send + Sync>(items: &mut Vec<T>, key: impl Fn(T) -> u64 + Sync, from: u32, to: u32) {
     let n = items.len();
     let parts = if n < PARALLEL_MIN { 1 } else { rayon::current_num_threads().clamp(1, 8) };
@@ -56,34 +110,8 @@ fn radix_sort<T: Copy + Default + Send + Sync>(items: &mut Vec<T>, key: impl Fn(
     let mut shift = from;
     while shift < to {
         let digit = |t: T| ((key(t) >> shift) as usize) & (BUCKETS - 1);
-        let counts: Vec<Vec<usize>> = items
-            .par_chunks(part_len)
-            .map(|part| {
-                let mut c = vec![0usize; BUCKETS];
-                for &t in part {
-                    c[digit(t)] += 1;
-                }
-                c
-            })
-            .collect();
-        // Cut the output into the (bucket, part) runs, in that order.
-        let mut runs: Vec<Vec<&mut [T]>> = counts.iter().map(|_| Vec::with_capacity(BUCKETS)).collect();
-        let mut rest: &mut [T] = &mut scratch;
-        for b in 0..BUCKETS {
-            for (p, c) in counts.iter().enumerate() {
-                let (run, tail) = std::mem::take(&mut rest).split_at_mut(c[b]);
-                runs[p].push(run);
-                rest = tail;
-            }
-        }
-        items.par_chunks(part_len).zip(runs.par_iter_mut()).for_each(|(part, runs)| {
-            let mut fill = vec![0usize; BUCKETS];
-            for &t in part {
-                let b = digit(t);
-                runs[b][fill[b]] = t;
-                fill[b] += 1;
-            }
-        });
+        let chunks: Vec<&[T]> = items.chunks(part_len).collect();
+        scatter_by_bucket(&chunks, BUCKETS, |part| part.iter().map(|&t| (digit(t), t)), &mut scratch);
         std::mem::swap(items, &mut scratch);
         shift += DIGIT_BITS;
     }

@@ -1,6 +1,6 @@
 //! One scan's evidence: in-range hits with their class plus free samples as class 0.
 
-use mlmap_core::{Compat, Folds, PreparedScan, Support, UpdateContext};
+use mlmap_core::{Folds, PreparedScan, Support, UpdateContext};
 
 /// Training set of the semantic layer: `(positions, classes)`.
 pub fn training_set(scan: &PreparedScan) -> (Vec<[f32; 3]>, Vec<u32>) {
@@ -18,10 +18,7 @@ pub fn training_set(scan: &PreparedScan) -> (Vec<[f32; 3]>, Vec<u32>) {
 
 pub fn fold(ctx: &UpdateContext, folds: &mut Folds, num_class: usize) {
     let (positions, classes) = training_set(ctx.scan);
-    let support = match ctx.compat {
-        Compat::Exact => Support::Exact,
-        Compat::La3dm => Support::La3dm,
-    };
+    let support = Support::from(ctx.compat);
     // Classes ≥ num_class only pass `check` in la3dm mode, where the original ignores them.
     folds.add(support, positions, |i| {
         let c = classes[i] as usize;
