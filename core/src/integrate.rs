@@ -375,6 +375,66 @@ impl Plan {
         }
     }
 
+    /// This plan narrowed to `positions`, if they are its points with some left
+    /// out (in order): a point's target blocks do not depend on the others, so
+    /// this is the plan [`Plan::new`] would make for them, without the search.
+    /// Blocks keep this plan's order; a fold allocates those its grid lacks.
+    pub fn restricted(&self, support: Support, positions: &[[f32; 3]]) -> Option<Plan> {
+        if support != self.support || positions.len() >= self.positions.len() {
+            return None;
+        }
+        let same = |a: &[f32; 3], b: &[f32; 3]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        // The earliest match of each point: any match has the same position, so the same targets.
+        let mut new_of = vec![NOT_KEPT; self.positions.len()];
+        let mut old_of = Vec::with_capacity(positions.len());
+        let mut at = 0;
+        for (j, p) in positions.iter().enumerate() {
+            at += self.positions[at..].iter().position(|q| same(p, q))?;
+            new_of[at] = j as u32;
+            old_of.push(at);
+            at += 1;
+        }
+        let kept: Vec<NarrowedBlocks> = (0..self.keys.len())
+            .collect::<Vec<_>>()
+            .par_chunks(RESTRICT_CHUNK)
+            .map(|blocks| {
+                let span = self.start[blocks[0]] as usize..self.start[blocks[blocks.len() - 1] + 1] as usize;
+                let (mut sizes, mut order) = (Vec::with_capacity(blocks.len()), vec![0u32; span.len()]);
+                let mut kept = 0;
+                for &b in blocks {
+                    let before = kept;
+                    for &i in &self.order[self.start[b] as usize..self.start[b + 1] as usize] {
+                        // Branch-free: a point left out is overwritten by the next one kept.
+                        let j = new_of[i as usize];
+                        order[kept] = j;
+                        kept += (j != NOT_KEPT) as usize;
+                    }
+                    if kept > before {
+                        sizes.push((self.keys[b], (kept - before) as u32));
+                    }
+                }
+                order.truncate(kept);
+                (sizes, order)
+            })
+            .collect();
+        let mut plan = Plan {
+            support,
+            positions: positions.to_vec(),
+            keys: Vec::new(),
+            start: vec![0],
+            order: Vec::with_capacity(kept.iter().map(|k| k.1.len()).sum()),
+            reach_ranges: old_of.iter().map(|&i| self.reach_ranges[i]).collect(),
+        };
+        for (sizes, order) in kept {
+            for (key, size) in sizes {
+                plan.keys.push(key);
+                plan.start.push(plan.start.last().expect("starts at 0") + size);
+            }
+            plan.order.extend(order);
+        }
+        Some(plan)
+    }
+
     /// (block, point) pairs of the plan.
     pub fn pairs(&self) -> usize {
         self.order.len()
@@ -559,7 +619,8 @@ pub struct PlanCache {
 }
 
 impl PlanCache {
-    /// A plan of this scan for these points, made (allocating its blocks in `grid`) if there is none yet.
+    /// A plan of this scan for these points: one made already, one narrowed from
+    /// a plan of more points, or a new one (allocating its blocks in `grid`).
     pub fn plan_for(
         &mut self,
         grid: &mut LayerGrid,
@@ -568,14 +629,15 @@ impl PlanCache {
         support: Support,
         positions: &[[f32; 3]],
     ) -> &Plan {
-        let at = match self.plans.iter().position(|p| p.is_for(support, positions)) {
-            Some(at) => at,
-            None => {
-                self.plans.push(Plan::new(grid, geometry, table, support, positions));
-                self.plans.len() - 1
-            }
+        if let Some(at) = self.plans.iter().position(|p| p.is_for(support, positions)) {
+            return &self.plans[at];
+        }
+        let plan = match self.plans.iter().find_map(|p| p.restricted(support, positions)) {
+            Some(narrowed) => narrowed,
+            None => Plan::new(grid, geometry, table, support, positions),
         };
-        &self.plans[at]
+        self.plans.push(plan);
+        self.plans.last().expect("just pushed")
     }
 }
 
@@ -594,6 +656,16 @@ fn prefetch_planes(planes: &[&mut [f32]]) {
 
 /// Slot of a block that is not allocated yet.
 const MISSING: u32 = u32::MAX;
+
+/// A point of a plan that a narrowed plan leaves out.
+const NOT_KEPT: u32 = u32::MAX;
+
+/// A run of a narrowed plan's blocks: `(key, points kept)` for each block that
+/// keeps any, and those points, block after block.
+type NarrowedBlocks = (Vec<(BlockKey, u32)>, Vec<u32>);
+
+/// Blocks per task when a plan is narrowed.
+const RESTRICT_CHUNK: usize = 512;
 
 /// One chunk of points' (slot, point) pairs, and where a slot is [`MISSING`], with its key.
 struct ChunkPairs {

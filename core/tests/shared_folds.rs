@@ -2,7 +2,8 @@
 //! targets); each grid must come out exactly as if folded on its own.
 
 use mlmap_core::{
-    integrate, FoldRequest, FoldTarget, Geometry, KernelForm, KernelTable, LayerGrid, Plan, SparseKernel, Support,
+    integrate, FoldRequest, FoldTarget, Geometry, KernelForm, KernelTable, LayerGrid, Plan, PlanCache, SparseKernel,
+    Support,
 };
 
 fn points(n: usize) -> Vec<[f32; 3]> {
@@ -53,5 +54,39 @@ fn a_shared_pass_equals_separate_folds() {
         assert_eq!(bits(&b), bits(&alone_b), "{support:?}: the 2-channel grid");
         // Planes exist only for channels the points named.
         assert!(a.planes() < a.len() * 5);
+    }
+}
+
+#[test]
+fn a_plan_narrowed_to_fewer_points_folds_as_a_new_one() {
+    for (form, support) in [(KernelForm::Exact, Support::Exact), (KernelForm::La3dm, Support::La3dm)] {
+        let g = Geometry::new(0.1, 3).unwrap();
+        let t = KernelTable::new(&SparseKernel::new(10.0, 0.3).unwrap(), form);
+        let all = points(3000);
+        // Every third point left out, as a layer without free samples or with failed reads would.
+        let some: Vec<[f32; 3]> = all.iter().enumerate().filter(|(i, _)| i % 3 != 1).map(|(_, p)| *p).collect();
+        let beta = |i: usize| [(0, (i % 4) as f32 / 3.0), (1, 1.0 - (i % 4) as f32 / 3.0)];
+
+        let mut alone = LayerGrid::new(2, g.cells_per_block());
+        let fresh = integrate(&mut alone, &g, &t, support, &some, beta);
+
+        let mut first = LayerGrid::new(1, g.cells_per_block());
+        let full = Plan::new(&mut first, &g, &t, support, &all);
+        assert!(full.restricted(support, &some).is_some(), "{support:?}");
+        let reversed: Vec<[f32; 3]> = some.iter().rev().copied().collect();
+        assert!(full.restricted(support, &reversed).is_none(), "{support:?}: not in the plan's order");
+        let mut foreign = some.clone();
+        foreign[7][0] += 0.01;
+        assert!(full.restricted(support, &foreign).is_none(), "{support:?}: a point the plan lacks");
+
+        let mut plans = PlanCache::default();
+        plans.plan_for(&mut first, &g, &t, support, &all);
+        let mut grid = LayerGrid::new(2, g.cells_per_block());
+        let plan = plans.plan_for(&mut grid, &g, &t, support, &some);
+        assert_eq!(plan.pairs(), fresh.pairs, "{support:?}");
+        let request = FoldRequest::new(support, some.clone(), beta);
+        plan.fold(&mut [FoldTarget { grid: &mut grid, request: &request }], &g, &t);
+        assert_eq!(grid.len(), alone.len(), "{support:?}: blocks");
+        assert_eq!(bits(&grid), bits(&alone), "{support:?}");
     }
 }
