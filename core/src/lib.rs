@@ -28,6 +28,7 @@ pub mod kernel;
 pub mod layer;
 pub mod map;
 pub mod normal;
+pub mod par;
 pub mod prepare;
 pub mod radix;
 pub mod rng;

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::compat::Compat;
 use crate::error::{MapError, Result};
 use crate::geometry::Geometry;
+use crate::par::{flat_map_ranges, indices_where};
 use crate::scan::Scan;
 use crate::voxel::{downsample, PointCloud};
 
@@ -86,6 +87,9 @@ fn free_samples(origin: [f32; 3], hit: [f32; 3], step: f64, with_origin: bool) -
     with_origin.then_some(origin).into_iter().chain(along.map(at)).chain(last)
 }
 
+/// Hits per task of the free-space sampling.
+const SAMPLE_CHUNK: usize = 2048;
+
 /// What preparation does with one return.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Fate {
@@ -153,7 +157,9 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
             }
         })
         .collect();
-    if let Some(bad) = fate.par_iter().position_first(|&f| f == Fate::OutsideKeys) {
+    let count = |of: Fate| fate.par_iter().filter(|&&f| f == of).count();
+    if count(Fate::OutsideKeys) > 0 {
+        let bad = fate.iter().position(|&f| f == Fate::OutsideKeys).expect("counted");
         let p = world[bad];
         return Err(MapError::BadScan {
             scan: sequence,
@@ -166,8 +172,8 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
             ),
         });
     }
-    let dropped_non_finite = fate.par_iter().filter(|&&f| f == Fate::NonFinite).count();
-    let keep: Vec<usize> = fate.par_iter().enumerate().filter(|(_, &f)| f == Fate::Keep).map(|(i, _)| i).collect();
+    let dropped_non_finite = count(Fate::NonFinite);
+    let keep = indices_where(fate.len(), |i| fate[i] == Fate::Keep);
     let pick_f = |v: &Vec<f32>| keep.par_iter().map(|&i| v[i]).collect::<Vec<f32>>();
     let raw = PointCloud {
         positions: keep.par_iter().map(|&i| world[i]).collect(),
@@ -180,13 +186,11 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
     let in_range: Vec<bool> = hits.positions.par_iter().map(within).collect();
 
     let with_origin = params.compat == Compat::La3dm;
-    let samples: Vec<[f32; 3]> = hits
-        .positions
-        .par_iter()
-        .zip(in_range.par_iter())
-        .filter(|(_, &r)| r)
-        .flat_map_iter(|(&p, _)| free_samples(origin, p, params.free_resolution, with_origin))
-        .collect();
+    let samples = flat_map_ranges(hits.len(), SAMPLE_CHUNK, |range, out| {
+        for i in range.filter(|&i| in_range[i]) {
+            out.extend(free_samples(origin, hits.positions[i], params.free_resolution, with_origin));
+        }
+    });
     let free = downsample(&PointCloud { positions: samples, ..Default::default() }, params.ds_resolution)?.positions;
 
     Ok(PreparedScan { sequence, origin, hits, in_range, free, raw_positions: raw.positions, dropped_non_finite })

@@ -4,6 +4,8 @@
 
 use rayon::prelude::*;
 
+use crate::par::indices_where;
+
 /// 8-bit digits: four passes over a scan's ~29-bit voxel keys beat three
 /// 11-bit ones, whose 2048 scattered write streams miss the caches.
 const DIGIT_BITS: u32 = 8;
@@ -33,7 +35,7 @@ pub fn group_by_key(keys: &[u64]) -> (Vec<u32>, Vec<usize>) {
 
 /// Where each run of equal sorted keys starts, and the end.
 fn group_starts(n: usize, key: impl Fn(usize) -> u64 + Sync) -> Vec<usize> {
-    let mut starts: Vec<usize> = (0..n).into_par_iter().filter(|&i| i == 0 || key(i) != key(i - 1)).collect();
+    let mut starts = indices_where(n, |i| i == 0 || key(i) != key(i - 1));
     starts.push(n);
     starts
 }

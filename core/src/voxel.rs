@@ -106,18 +106,20 @@ pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<PointCloud> {
         return Ok(cloud.clone());
     }
     let cells: Vec<[i32; 3]> = cloud.positions.par_iter().map(|&p| voxel_coord(p, leaf)).collect();
-    if let Some(i) = cells.par_iter().position_first(|c| *c == OUTSIDE) {
+    // Dense keys over the scan's voxel bounding box, in (x, y, z) order, then a linear-time sort.
+    let (lo, hi) = cells
+        .par_iter()
+        .fold(|| ([i32::MAX; 3], [i32::MIN; 3]), |(lo, hi), c| (min3(lo, *c), max3(hi, *c)))
+        .reduce(|| ([i32::MAX; 3], [i32::MIN; 3]), |(l1, h1), (l2, h2)| (min3(l1, l2), max3(h1, h2)));
+    // Only an OUTSIDE voxel takes the box's low corner to i32::MIN.
+    if lo == OUTSIDE {
+        let i = cells.iter().position(|c| *c == OUTSIDE).expect("a voxel outside");
         let p = cloud.positions[i];
         return Err(MapError::param(
             "ds_resolution",
             format!("point {i} at {p:?} is too far from the origin for voxels of {leaf} m"),
         ));
     }
-    // Dense keys over the scan's voxel bounding box, in (x, y, z) order, then a linear-time sort.
-    let (lo, hi) = cells
-        .par_iter()
-        .fold(|| ([i32::MAX; 3], [i32::MIN; 3]), |(lo, hi), c| (min3(lo, *c), max3(hi, *c)))
-        .reduce(|| ([i32::MAX; 3], [i32::MIN; 3]), |(l1, h1), (l2, h2)| (min3(l1, l2), max3(h1, h2)));
     let (sy, sz) = ((hi[1] - lo[1] + 1) as u64, (hi[2] - lo[2] + 1) as u64);
     let keys: Vec<u64> = cells
         .par_iter()

@@ -9,6 +9,7 @@
 //! samples), a second Beta update.
 
 use mlmap_core::normal::probability_in_interval;
+use mlmap_core::par::flat_map_ranges;
 use mlmap_core::rng::stream_id;
 use mlmap_core::voxel::{downsample, PointCloud};
 use mlmap_core::{CellState, Compat, Folds, LayerView, Posterior, Result, Support, UpdateContext};
@@ -63,32 +64,29 @@ pub fn fold_exact(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &
         sources.iter().map(|s| if matches!(s, Source::Network) { None } else { views.next() }).collect();
     let base = stream_id(name);
     let readers = &readers;
-    let measured: Vec<Option<([f32; 3], f32, f32)>> = hits
-        .par_chunks(READ_CHUNK)
-        .flat_map_iter(|chunk| {
-            // One reader per source over this run of neighbouring hits.
-            let mut near: Vec<_> = readers.iter().map(|v| v.map(|v| v.reader())).collect();
-            chunk.iter().map(move |&i| {
-                let p = scan.hits.positions[i];
-                let (mut y, mut n) = (0.0f32, 0.0f32);
-                for (s, ((source, view), reader)) in sources.iter().zip(readers).zip(&mut near).enumerate() {
-                    let prob = match (source, view, reader) {
-                        (Source::Network, _, _) => network.map(|t| t[i]).filter(|v| v.is_finite()),
-                        (_, Some(v), Some(r)) => r.stats_at(p).and_then(|stats| source_probability(source, v, &stats)),
-                        _ => None,
-                    };
-                    if let Some(prob) = prob {
-                        let sample = coupling_of(source) == Coupling::Sample && !matches!(source, Source::Network);
-                        y += measurement(prob, sample, ctx.seed, base ^ s as u64, scan.sequence, i as u64);
-                        n += 1.0;
-                    }
+    let measured: Vec<([f32; 3], f32, f32)> = flat_map_ranges(hits.len(), READ_CHUNK, |run, out| {
+        // One reader per source over this run of neighbouring hits.
+        let mut near: Vec<_> = readers.iter().map(|v| v.map(|v| v.reader())).collect();
+        out.extend(hits[run].iter().filter_map(|&i| {
+            let p = scan.hits.positions[i];
+            let (mut y, mut n) = (0.0f32, 0.0f32);
+            for (s, ((source, view), reader)) in sources.iter().zip(readers).zip(&mut near).enumerate() {
+                let prob = match (source, view, reader) {
+                    (Source::Network, _, _) => network.map(|t| t[i]).filter(|v| v.is_finite()),
+                    (_, Some(v), Some(r)) => r.stats_at(p).and_then(|stats| source_probability(source, v, &stats)),
+                    _ => None,
+                };
+                if let Some(prob) = prob {
+                    let sample = coupling_of(source) == Coupling::Sample && !matches!(source, Source::Network);
+                    y += measurement(prob, sample, ctx.seed, base ^ s as u64, scan.sequence, i as u64);
+                    n += 1.0;
                 }
-                (n > 0.0).then_some((p, y, n))
-            })
-        })
-        .collect();
+            }
+            (n > 0.0).then_some((p, y, n))
+        }));
+    });
     let (mut positions, mut ys, mut ns) = (Vec::new(), Vec::new(), Vec::new());
-    for (p, y, n) in measured.into_iter().flatten() {
+    for (p, y, n) in measured {
         positions.push(p);
         ys.push(y);
         ns.push(n);
