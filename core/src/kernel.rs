@@ -76,9 +76,10 @@ pub struct KernelTable {
     direct: Option<SparseKernel>,
     ell_sq: f32,
     scale: f32,
-    /// `k` at the interval ends. Fixed length, so the clamped index of
-    /// `interpolate` needs no bounds check.
-    values: Box<[f32; TABLE_INTERVALS + 3]>,
+    /// Per interval end, `k` there and its step to the next end: one 8-byte
+    /// read per lookup. Fixed length, so the clamped index of `interpolate`
+    /// needs no bounds check.
+    knots: Box<[[f32; 2]; TABLE_INTERVALS + 3]>,
     /// Tabulated form: `at_sq(d²) > 0` exactly when `d² < positive_below`.
     positive_below: Option<f32>,
 }
@@ -99,11 +100,14 @@ impl KernelTable {
                 }
             })
             .collect();
+        // The step is the `b − a` of a + f·(b − a), computed once: the same bits.
+        let knots: Vec<[f32; 2]> =
+            (0..values.len()).map(|i| [values[i], values.get(i + 1).map_or(0.0, |&b| b - values[i])]).collect();
         let mut table = KernelTable {
             direct: (form == KernelForm::La3dm).then_some(*kernel),
             ell_sq: ell_sq as f32,
             scale: TABLE_INTERVALS as f32 / ell_sq as f32,
-            values: values.into_boxed_slice().try_into().expect("one value per interval end"),
+            knots: knots.into_boxed_slice().try_into().expect("one knot per interval end"),
             positive_below: None,
         };
         if table.direct.is_none() {
@@ -171,8 +175,8 @@ impl KernelTable {
         // this skips the saturation fix-ups of `as`.
         let i = unsafe { x.to_int_unchecked::<i32>() };
         let f = x - i as f32;
-        let (a, b) = (self.values[i as usize], self.values[i as usize + 1]);
-        a + f * (b - a)
+        let [a, step] = self.knots[i as usize];
+        a + f * step
     }
 
     /// [`KernelTable::interpolate`] of four squared distances (a row of cells),
@@ -191,15 +195,14 @@ impl KernelTable {
             let i = _mm_cvttps_epi32(x);
             (_mm_sub_ps(x, _mm_cvtepi32_ps(i)), bytemuck::cast::<__m128i, [i32; 4]>(i))
         };
-        let v = &self.values;
-        // SAFETY: each lane of `x` is in [0, TABLE_INTERVALS + 1], so `i` and `i + 1`
-        // index the table's TABLE_INTERVALS + 3 values.
-        let (a, b): ([f32; 4], [f32; 4]) =
-            unsafe { (i.map(|i| *v.get_unchecked(i as usize)), i.map(|i| *v.get_unchecked(i as usize + 1))) };
-        // SAFETY: as above.
+        // SAFETY: each lane of `x` is in [0, TABLE_INTERVALS + 1], so `i` indexes the
+        // table's TABLE_INTERVALS + 3 knots; a knot is 8 bytes, read as one f64 lane.
         unsafe {
-            let (a, b): (__m128, __m128) = (bytemuck::cast(a), bytemuck::cast(b));
-            bytemuck::cast(_mm_add_ps(a, _mm_mul_ps(f, _mm_sub_ps(b, a))))
+            let knot = |l: usize| _mm_castpd_ps(_mm_load_sd(self.knots.get_unchecked(i[l] as usize).as_ptr().cast()));
+            // [a0 a1 s0 s1] and [a2 a3 s2 s3] → values [a0..a3] and steps [s0..s3].
+            let (lo, hi) = (_mm_unpacklo_ps(knot(0), knot(1)), _mm_unpacklo_ps(knot(2), knot(3)));
+            let (a, step) = (_mm_movelh_ps(lo, hi), _mm_movehl_ps(hi, lo));
+            bytemuck::cast(_mm_add_ps(a, _mm_mul_ps(f, step)))
         }
     }
 
