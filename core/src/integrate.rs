@@ -12,7 +12,7 @@ use crate::compat::Compat;
 use crate::geometry::{floor_i64, BlockCoord, BlockKey, Geometry};
 use crate::grid::LayerGrid;
 use crate::kernel::KernelTable;
-use crate::radix::scatter_by_bucket;
+use crate::radix::{bits, run_starts, scatter_by_bucket, sort_words};
 
 /// Which (point, cell) pairs contribute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -296,6 +296,9 @@ impl Plan {
         positions: &[[f32; 3]],
     ) -> Plan {
         let reach = Reach::new(geometry, table);
+        // A (slot, point) pair is one word: the slot above the point's index.
+        let index_bits = bits(positions.len().saturating_sub(1) as u64);
+        let word = |slot: u32, i: u32| (slot as u64) << index_bits | i as u64;
         // 1. (slot of the target block, point) pairs, in point order, per chunk of
         //    points. Blocks not yet allocated get MISSING and are noted with their key.
         let mut chunks: Vec<ChunkPairs> = positions
@@ -311,7 +314,7 @@ impl Plan {
                         if slot == MISSING {
                             out.missing.push((out.pairs.len(), key));
                         }
-                        out.pairs.push((slot, i));
+                        out.pairs.push(word(slot, i));
                     };
                     match support {
                         Support::Exact => reach.exact_targets(p, &mut emit),
@@ -333,43 +336,27 @@ impl Plan {
             let g = &*grid;
             chunks.par_iter_mut().for_each(|c| {
                 for &(at, key) in &c.missing {
-                    c.pairs[at].0 = g.slot(key).expect("allocated above");
+                    let i = (c.pairs[at] & ((1u64 << index_bits) - 1)) as u32;
+                    c.pairs[at] = word(g.slot(key).expect("allocated above"), i);
                 }
             });
         }
         let pair_count: usize = chunks.iter().map(|c| c.pairs.len()).sum();
 
-        // 3. Counting sort by slot, one part of the chunks per thread; stable, so
-        //    each block sees its points in index order. The points' lattice reach
-        //    is computed beside it.
+        // 3. Grouped by slot, stably, so each block sees its points in index order.
+        //    The points' lattice reach is computed beside it.
         let blocks = grid.len();
-        let group = || {
-            let per_part = chunks.len().div_ceil(rayon::current_num_threads().clamp(1, 8)).max(1);
-            let parts: Vec<&[ChunkPairs]> = chunks.chunks(per_part).collect();
-            let mut order = vec![0u32; pair_count];
-            let start = scatter_by_bucket(
-                &parts,
-                blocks,
-                |&part| part.iter().flat_map(|c| &c.pairs).map(|&(s, i)| (s as usize, i)),
-                &mut order,
-            );
-            (start, order)
-        };
+        let group = || group_by_slot(&chunks, pair_count, index_bits, blocks);
         let reach_of = || {
             positions.par_iter().map(|p| std::array::from_fn(|a| reach.cell_range(p[a], reach.radius_cells))).collect()
         };
-        let ((start, order), reach_ranges) = rayon::join(group, reach_of);
+        let ((slots, start, order), reach_ranges) = rayon::join(group, reach_of);
         drop(chunks);
-        let slots: Vec<u32> = (0..blocks as u32).filter(|&s| start[s as usize + 1] > start[s as usize]).collect();
-        let mut group_start = Vec::with_capacity(slots.len() + 1);
-        group_start.push(0);
-        group_start.extend(slots.iter().map(|&s| start[s as usize + 1] as u32));
-
         Plan {
             support,
             positions: positions.to_vec(),
             keys: slots.iter().map(|&s| grid.key_of_slot(s)).collect(),
-            start: group_start,
+            start,
             order,
             reach_ranges,
         }
@@ -654,6 +641,49 @@ fn prefetch_planes(planes: &[&mut [f32]]) {
     }
 }
 
+/// Up to this many blocks in the grid per pair, pairs are grouped by a
+/// counting sort over every slot of the grid (one pass); beyond, by a radix
+/// sort of the pairs (a pass per 8 bits of slot), so a scan into a map far
+/// larger than itself costs what the scan does.
+const COUNTING_BLOCKS_PER_PAIR: usize = 4;
+
+/// The chunks' `(slot, point)` words grouped by slot, in slot order, points in
+/// index order: the slots that have points, where each slot's points start
+/// (and the end), and the points.
+fn group_by_slot(
+    chunks: &[ChunkPairs],
+    pairs: usize,
+    index_bits: u32,
+    blocks: usize,
+) -> (Vec<u32>, Vec<u32>, Vec<u32>) {
+    let mask = (1u64 << index_bits) - 1;
+    let per_part = chunks.len().div_ceil(rayon::current_num_threads().clamp(1, 8)).max(1);
+    let parts: Vec<&[ChunkPairs]> = chunks.chunks(per_part).collect();
+    fn words_of<'a>(part: &&'a [ChunkPairs]) -> impl Iterator<Item = u64> + 'a {
+        part.iter().flat_map(|c| c.pairs.iter().copied())
+    }
+    if blocks <= COUNTING_BLOCKS_PER_PAIR * pairs.max(1) {
+        let mut order = vec![0u32; pairs];
+        let split = |w: u64| ((w >> index_bits) as usize, (w & mask) as u32);
+        let start = scatter_by_bucket(&parts, blocks, |part| words_of(part).map(split), &mut order);
+        let slots: Vec<u32> = (0..blocks as u32).filter(|&s| start[s as usize + 1] > start[s as usize]).collect();
+        let mut group_start = Vec::with_capacity(slots.len() + 1);
+        group_start.push(0);
+        group_start.extend(slots.iter().map(|&s| start[s as usize + 1] as u32));
+        (slots, group_start, order)
+    } else {
+        let slot_bits = bits(blocks.saturating_sub(1) as u64).max(1);
+        let words = sort_words(&parts, words_of, pairs, index_bits, index_bits + slot_bits);
+        let slot_of = |j: usize| (words[j] >> index_bits) as u32;
+        let starts = run_starts(words.len(), slot_of);
+        (
+            starts[..starts.len() - 1].iter().map(|&j| slot_of(j)).collect(),
+            starts.iter().map(|&j| j as u32).collect(),
+            words.par_iter().map(|w| (w & mask) as u32).collect(),
+        )
+    }
+}
+
 /// Slot of a block that is not allocated yet.
 const MISSING: u32 = u32::MAX;
 
@@ -667,9 +697,9 @@ type NarrowedBlocks = (Vec<(BlockKey, u32)>, Vec<u32>);
 /// Blocks per task when a plan is narrowed.
 const RESTRICT_CHUNK: usize = 512;
 
-/// One chunk of points' (slot, point) pairs, and where a slot is [`MISSING`], with its key.
+/// One chunk of points' (slot, point) words, and where a slot is [`MISSING`], with its key.
 struct ChunkPairs {
-    pairs: Vec<(u32, u32)>,
+    pairs: Vec<u64>,
     missing: Vec<(usize, BlockKey)>,
 }
 

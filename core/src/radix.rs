@@ -24,23 +24,24 @@ pub fn group_by_key(keys: &[u64]) -> (Vec<u32>, Vec<usize>) {
         radix_sort(&mut words, |w| w, index_bits, index_bits + key_bits);
         let mask = (1u64 << index_bits) - 1;
         let order = words.par_iter().map(|w| (w & mask) as u32).collect();
-        (order, group_starts(words.len(), |i| words[i] >> index_bits))
+        (order, run_starts(words.len(), |i| words[i] >> index_bits))
     } else {
         let mut pairs: Vec<(u64, u32)> = keys.iter().enumerate().map(|(i, &k)| (k, i as u32)).collect();
         radix_sort(&mut pairs, |p| p.0, 0, key_bits);
-        (pairs.par_iter().map(|p| p.1).collect(), group_starts(pairs.len(), |i| pairs[i].0))
+        (pairs.par_iter().map(|p| p.1).collect(), run_starts(pairs.len(), |i| pairs[i].0))
     };
     (order, starts)
 }
 
 /// Where each run of equal sorted keys starts, and the end.
-fn group_starts(n: usize, key: impl Fn(usize) -> u64 + Sync) -> Vec<usize> {
+pub fn run_starts<K: PartialEq>(n: usize, key: impl Fn(usize) -> K + Sync) -> Vec<usize> {
     let mut starts = indices_where(n, |i| i == 0 || key(i) != key(i - 1));
     starts.push(n);
     starts
 }
 
-fn bits(v: u64) -> u32 {
+/// Bits needed to write `v`.
+pub fn bits(v: u64) -> u32 {
     64 - v.leading_zeros()
 }
 
@@ -100,6 +101,22 @@ where
         }
     });
     starts
+}
+
+/// The `n` words that `parts` yield, in order, sorted stably by their bits
+/// `[from, to)` (at least one pass); the first pass reads them from the parts.
+pub fn sort_words<P, I>(parts: &[P], words: impl Fn(&P) -> I + Sync, n: usize, from: u32, to: u32) -> Vec<u64>
+where
+    P: Sync,
+    I: Iterator<Item = u64>,
+{
+    let mut out = vec![0u64; n];
+    let digit = move |w: u64| ((w >> from) as usize) & (BUCKETS - 1);
+    scatter_by_bucket(parts, BUCKETS, |p| words(p).map(move |w| (digit(w), w)), &mut out);
+    if from + DIGIT_BITS < to {
+        radix_sort(&mut out, |w| w, from + DIGIT_BITS, to);
+    }
+    out
 }
 
 /// Sorts `items` stably by bits `[from, to)` of `key(item)`, one digit per

@@ -2,8 +2,8 @@
 //! targets); each grid must come out exactly as if folded on its own.
 
 use mlmap_core::{
-    integrate, FoldRequest, FoldTarget, Geometry, KernelForm, KernelTable, LayerGrid, Plan, PlanCache, SparseKernel,
-    Support,
+    integrate, BlockCoord, BlockKey, FoldRequest, FoldTarget, Geometry, KernelForm, KernelTable, LayerGrid, Plan,
+    PlanCache, SparseKernel, Support,
 };
 
 fn points(n: usize) -> Vec<[f32; 3]> {
@@ -89,4 +89,27 @@ fn a_plan_narrowed_to_fewer_points_folds_as_a_new_one() {
         assert_eq!(grid.len(), alone.len(), "{support:?}: blocks");
         assert_eq!(bits(&grid), bits(&alone), "{support:?}");
     }
+}
+
+#[test]
+fn a_scan_into_a_map_far_larger_than_itself_folds_the_same() {
+    // 40k blocks elsewhere make the plan group its pairs by a radix sort of
+    // the pairs instead of a counting sort over every block of the grid.
+    let g = Geometry::new(0.1, 3).unwrap();
+    let t = KernelTable::new(&SparseKernel::new(10.0, 0.3).unwrap(), KernelForm::Exact);
+    let pts = points(300);
+    let beta = |i: usize| [(0, (i % 4) as f32 / 3.0), (1, 1.0 - (i % 4) as f32 / 3.0)];
+    let mut small = LayerGrid::new(2, g.cells_per_block());
+    let report = integrate(&mut small, &g, &t, Support::Exact, &pts, beta);
+    assert!(40_000 > 4 * report.pairs, "the large map must take the other path");
+
+    let mut large = LayerGrid::new(2, g.cells_per_block());
+    for i in 0..40_000 {
+        large.slot_or_insert(BlockCoord([100 + i % 200, 100 + i / 200, -50]).key());
+    }
+    integrate(&mut large, &g, &t, Support::Exact, &pts, beta);
+    let touched: Vec<(u64, Vec<u32>)> =
+        bits(&large).into_iter().filter(|(k, _)| small.contains(BlockKey(*k))).collect();
+    assert_eq!(touched, bits(&small));
+    assert_eq!(large.len(), 40_000 + small.len());
 }
