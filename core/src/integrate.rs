@@ -218,8 +218,13 @@ impl FoldRequest {
     }
 }
 
+/// The same point, bit for bit.
+fn same_point(a: &[f32; 3], b: &[f32; 3]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 fn same_positions(a: &[[f32; 3]], b: &[[f32; 3]]) -> bool {
-    a.len() == b.len() && a.iter().flatten().zip(b.iter().flatten()).all(|(x, y)| x.to_bits() == y.to_bits())
+    a.len() == b.len() && a.iter().zip(b).all(|(p, q)| same_point(p, q))
 }
 
 /// The folds a layer asks for while it takes in one scan. The map runs them
@@ -298,6 +303,7 @@ impl Plan {
         let reach = Reach::new(geometry, table);
         // A (slot, point) pair is one word: the slot above the point's index.
         let index_bits = bits(positions.len().saturating_sub(1) as u64);
+        let index_mask = (1u64 << index_bits) - 1;
         let word = |slot: u32, i: u32| (slot as u64) << index_bits | i as u64;
         // 1. (slot of the target block, point) pairs, in point order, per chunk of
         //    points. Blocks not yet allocated get MISSING and are noted with their key.
@@ -336,7 +342,7 @@ impl Plan {
             let g = &*grid;
             chunks.par_iter_mut().for_each(|c| {
                 for &(at, key) in &c.missing {
-                    let i = (c.pairs[at] & ((1u64 << index_bits) - 1)) as u32;
+                    let i = (c.pairs[at] & index_mask) as u32;
                     c.pairs[at] = word(g.slot(key).expect("allocated above"), i);
                 }
             });
@@ -370,25 +376,24 @@ impl Plan {
         if support != self.support || positions.len() >= self.positions.len() {
             return None;
         }
-        let same = |a: &[f32; 3], b: &[f32; 3]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
         // The earliest match of each point: any match has the same position, so the same targets.
         let mut new_of = vec![NOT_KEPT; self.positions.len()];
         let mut old_of = Vec::with_capacity(positions.len());
         let mut at = 0;
         for (j, p) in positions.iter().enumerate() {
-            at += self.positions[at..].iter().position(|q| same(p, q))?;
+            at += self.positions[at..].iter().position(|q| same_point(p, q))?;
             new_of[at] = j as u32;
             old_of.push(at);
             at += 1;
         }
-        let kept: Vec<NarrowedBlocks> = (0..self.keys.len())
-            .collect::<Vec<_>>()
-            .par_chunks(RESTRICT_CHUNK)
-            .map(|blocks| {
-                let span = self.start[blocks[0]] as usize..self.start[blocks[blocks.len() - 1] + 1] as usize;
+        let kept: Vec<NarrowedBlocks> = (0..self.keys.len().div_ceil(RESTRICT_CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let blocks = c * RESTRICT_CHUNK..((c + 1) * RESTRICT_CHUNK).min(self.keys.len());
+                let span = self.start[blocks.start] as usize..self.start[blocks.end] as usize;
                 let (mut sizes, mut order) = (Vec::with_capacity(blocks.len()), vec![0u32; span.len()]);
                 let mut kept = 0;
-                for &b in blocks {
+                for b in blocks {
                     let before = kept;
                     for &i in &self.order[self.start[b] as usize..self.start[b + 1] as usize] {
                         // Branch-free: a point left out is overwritten by the next one kept.

@@ -11,7 +11,6 @@ use crate::geometry::BlockKey;
 use crate::geometry::Geometry;
 use crate::grid::{BlockStats, CellStats, LayerGrid};
 use crate::integrate::Folds;
-use crate::kernel::KernelTable;
 use crate::prepare::{PrepareParams, PreparedScan};
 
 /// Occupancy-style state of a cell. Layers without an occupancy notion
@@ -135,7 +134,6 @@ impl NearbyReader<'_, '_> {
 pub struct UpdateContext<'a> {
     pub scan: &'a PreparedScan,
     pub geometry: &'a Geometry,
-    pub kernel: &'a KernelTable,
     pub compat: Compat,
     pub prepare: &'a PrepareParams,
     pub seed: u64,

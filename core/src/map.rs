@@ -108,8 +108,9 @@ struct Schedule {
     /// 0 for a layer that reads none, else one more than the highest level it reads.
     level: Vec<usize>,
     /// The level before which a layer's folds must have run: the lowest level
-    /// that reads it, or one past the last for a layer nobody reads.
+    /// that reads it, or `levels` for a layer nobody reads.
     due: Vec<usize>,
+    levels: usize,
 }
 
 impl Schedule {
@@ -126,15 +127,11 @@ impl Schedule {
         for r in &reads {
             level.push(r.iter().map(|&j| level[j] + 1).max().unwrap_or(0));
         }
-        let after_last = level.iter().max().map_or(0, |m| m + 1);
+        let levels = level.iter().max().map_or(0, |m| m + 1);
         let due = (0..layers.len())
-            .map(|i| (0..layers.len()).filter(|&j| reads[j].contains(&i)).map(|j| level[j]).min().unwrap_or(after_last))
+            .map(|i| (0..layers.len()).filter(|&j| reads[j].contains(&i)).map(|j| level[j]).min().unwrap_or(levels))
             .collect();
-        Schedule { reads, level, due }
-    }
-
-    fn levels(&self) -> usize {
-        self.level.iter().max().map_or(0, |m| m + 1)
+        Schedule { reads, level, due, levels }
     }
 }
 
@@ -298,7 +295,7 @@ impl Map {
         };
         let mut plans = PlanCache::default();
         let mut pending: Vec<(usize, FoldRequest)> = Vec::new();
-        for level in 0..self.schedule.levels() {
+        for level in 0..self.schedule.levels {
             // Every layer of a level reads only lower levels, which are folded.
             for i in (0..self.layers.len()).filter(|&i| self.schedule.level[i] == level) {
                 let layer = &*self.layers[i];
@@ -313,7 +310,6 @@ impl Map {
                 let ctx = UpdateContext {
                     scan: prepared,
                     geometry: &self.params.geometry,
-                    kernel: &self.table,
                     compat,
                     prepare: &self.params.prepare,
                     seed: self.params.seed,

@@ -1,8 +1,9 @@
 //! Order-keeping parallel helpers for the per-scan passes.
 //!
 //! rayon's `filter`/`flat_map` followed by `collect` gathers through a linked
-//! list of pieces, several times slower than one vector per chunk joined in
-//! order on a scan's 10⁵ points.
+//! list of pieces; on a scan's 10⁵ returns each such pass cost about a
+//! millisecond at 2 threads (criterion's prepare bench), one vector per chunk
+//! joined in order a fraction of that.
 
 use std::ops::Range;
 

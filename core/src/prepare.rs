@@ -157,8 +157,12 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
             }
         })
         .collect();
-    let count = |of: Fate| fate.par_iter().filter(|&&f| f == of).count();
-    if count(Fate::OutsideKeys) > 0 {
+    // Non-finite and outside-the-key-range returns, counted in one pass.
+    let (non_finite, outside) = fate
+        .par_iter()
+        .map(|&f| ((f == Fate::NonFinite) as usize, (f == Fate::OutsideKeys) as usize))
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    if outside > 0 {
         let bad = fate.iter().position(|&f| f == Fate::OutsideKeys).expect("counted");
         let p = world[bad];
         return Err(MapError::BadScan {
@@ -172,7 +176,6 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
             ),
         });
     }
-    let dropped_non_finite = count(Fate::NonFinite);
     let keep = indices_where(fate.len(), |i| fate[i] == Fate::Keep);
     let pick_f = |v: &Vec<f32>| keep.par_iter().map(|&i| v[i]).collect::<Vec<f32>>();
     let raw = PointCloud {
@@ -193,7 +196,15 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
     });
     let free = downsample(&PointCloud { positions: samples, ..Default::default() }, params.ds_resolution)?.positions;
 
-    Ok(PreparedScan { sequence, origin, hits, in_range, free, raw_positions: raw.positions, dropped_non_finite })
+    Ok(PreparedScan {
+        sequence,
+        origin,
+        hits,
+        in_range,
+        free,
+        raw_positions: raw.positions,
+        dropped_non_finite: non_finite,
+    })
 }
 
 #[cfg(test)]
