@@ -6,6 +6,9 @@
 //! freed memory in the heap for the next scan removes most of those faults
 //! (35k → 5k minor faults over the 10 SemanticKITTI scans of `mlmap bench`);
 //! peak RSS stayed at about 100 MB.
+//!
+//! The library never calls this: the setting is process-wide, so each binary
+//! (the `mlmap` command, the ROS nodes) opts in at the start of `main`.
 
 use std::sync::Once;
 

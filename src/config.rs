@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, bail, Context, Result};
+use crate::error::{config_error, fail, Error, Result};
 use serde::Deserialize;
 use serde_yaml_ng::{Mapping, Value};
 
@@ -136,7 +136,11 @@ enum Origin {
 impl RawConfig {
     /// Merges a YAML file into the configuration (its values win).
     pub fn load_file(&mut self, path: &Path) -> Result<()> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config {}", path.display()))?;
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+            what: "config",
+            path: path.to_path_buf(),
+            source,
+        })?;
         self.merge_yaml(&text, &path.display().to_string(), Origin::File(path.to_path_buf()))
     }
 
@@ -147,15 +151,15 @@ impl RawConfig {
     }
 
     fn merge_yaml(&mut self, text: &str, name: &str, origin: Origin) -> Result<()> {
-        let doc: Value = serde_yaml_ng::from_str(text).map_err(|e| anyhow!("config {name}: {e}"))?;
+        let doc: Value = serde_yaml_ng::from_str(text).map_err(|e| config_error!("config {name}: {e}"))?;
         let map = match doc {
             Value::Mapping(m) => m,
             Value::Null => Mapping::new(),
-            _ => bail!("config {name}: expected a mapping of parameter names to values"),
+            _ => fail!("config {name}: expected a mapping of parameter names to values"),
         };
         for (k, v) in map {
-            let key = k.as_str().ok_or_else(|| anyhow!("config {name}: a key is not a string: {k:?}"))?;
-            let ty = key_type(key).ok_or_else(|| anyhow!("config {name}: unknown parameter `{key}`"))?;
+            let key = k.as_str().ok_or_else(|| config_error!("config {name}: a key is not a string: {k:?}"))?;
+            let ty = key_type(key).ok_or_else(|| config_error!("config {name}: unknown parameter `{key}`"))?;
             if !type_ok(ty, &v) {
                 self.warnings.push(format!(
                     "config {name}: parameter `{key}` has a value of the wrong type ({}); using the default",
@@ -174,19 +178,19 @@ impl RawConfig {
     /// field inside a structured parameter; the structure's own parser checks it.
     pub fn set(&mut self, assignment: &str) -> Result<()> {
         let (key, text) =
-            assignment.split_once('=').ok_or_else(|| anyhow!("--set {assignment}: expected KEY=VALUE"))?;
+            assignment.split_once('=').ok_or_else(|| config_error!("--set {assignment}: expected KEY=VALUE"))?;
         let key = key.trim();
-        let v: Value = serde_yaml_ng::from_str(text).map_err(|e| anyhow!("--set {assignment}: {e}"))?;
+        let v: Value = serde_yaml_ng::from_str(text).map_err(|e| config_error!("--set {assignment}: {e}"))?;
         if let Some((top, path)) = key.split_once('.') {
             if key_type(top) != Some(Ty::Any) {
-                bail!("--set {assignment}: `{top}` is not a structured parameter, so `{key}` is unknown");
+                fail!("--set {assignment}: `{top}` is not a structured parameter, so `{key}` is unknown");
             }
             let (mut root, origin) =
                 self.values.remove(top).unwrap_or((Value::Mapping(Mapping::new()), Origin::CommandLine));
             let mut node = &mut root;
             for part in path.split('.') {
                 if part.is_empty() {
-                    bail!("--set {assignment}: empty field name in `{key}`");
+                    fail!("--set {assignment}: empty field name in `{key}`");
                 }
                 if !node.is_mapping() {
                     *node = Value::Mapping(Mapping::new());
@@ -198,9 +202,9 @@ impl RawConfig {
             self.values.insert(top.to_string(), (root, origin));
             return Ok(());
         }
-        let ty = key_type(key).ok_or_else(|| anyhow!("--set {assignment}: unknown parameter `{key}`"))?;
+        let ty = key_type(key).ok_or_else(|| config_error!("--set {assignment}: unknown parameter `{key}`"))?;
         if !type_ok(ty, &v) {
-            bail!("--set {assignment}: `{key}` expects a {ty:?} value");
+            fail!("--set {assignment}: `{key}` expects a {ty:?} value");
         }
         self.values.insert(key.to_string(), (v, Origin::CommandLine));
         Ok(())
@@ -240,7 +244,9 @@ impl RawConfig {
     pub fn structured<T: for<'de> Deserialize<'de>>(&self, key: &str) -> Result<Option<T>> {
         match self.get(key) {
             None => Ok(None),
-            Some(v) => serde_yaml_ng::from_value(v.clone()).map(Some).map_err(|e| anyhow!("parameter `{key}`: {e}")),
+            Some(v) => {
+                serde_yaml_ng::from_value(v.clone()).map(Some).map_err(|e| config_error!("parameter `{key}`: {e}"))
+            }
         }
     }
 

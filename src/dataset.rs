@@ -1,15 +1,15 @@
 //! Opening the dataset a configuration describes.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, bail, Context, Result};
+use crate::error::{config_error, fail, Result};
 use mlmap_datasets::kitti_camera::{KittiCamera, KittiCameraOptions};
 use mlmap_datasets::rosbag::{BagOptions, RosBagSource};
-use mlmap_datasets::synthetic::{SyntheticConfig, SyntheticWorld};
 use mlmap_datasets::{
     CameraSource, LabelSet, PcdSequence, Rgbd, RgbdOptions, ScanSource, SemanticKitti, SemanticKittiOptions, TartanAir,
     TartanAirOptions,
 };
+use mlmap_sim::{SyntheticConfig, SyntheticWorld};
 
 use crate::config::RawConfig;
 
@@ -18,7 +18,7 @@ pub fn format(cfg: &RawConfig) -> Result<String> {
     if let Some(f) = cfg.get("format").and_then(|v| v.as_str()) {
         return Ok(f.to_string());
     }
-    let dir = cfg.path("dir").ok_or_else(|| anyhow!("the dataset has no `format` and no `dir`"))?;
+    let dir = cfg.path("dir").ok_or_else(|| config_error!("the dataset has no `format` and no `dir`"))?;
     Ok(if dir.join(cfg.str_or("input_data_prefix", "velodyne/")).is_dir() { "semantickitti" } else { "pcd" }
         .to_string())
 }
@@ -29,7 +29,7 @@ pub fn label_set(cfg: &RawConfig) -> Result<Option<LabelSet>> {
         Some(name) if name == "synthetic" || LabelSet::builtin(name).is_some() => Ok(Some(label_set_named(cfg, name)?)),
         Some(_) => {
             let p = cfg.path("label_set").expect("string value");
-            Ok(Some(LabelSet::from_file(&p).with_context(|| format!("label set {}", p.display()))?))
+            Ok(Some(LabelSet::from_file(&p)?))
         }
         None if cfg.has("dir") && format(cfg).ok().as_deref() == Some("semantickitti") => {
             Ok(Some(LabelSet::semantickitti()))
@@ -43,19 +43,19 @@ pub fn label_set(cfg: &RawConfig) -> Result<Option<LabelSet>> {
 /// that named it, or to the working directory).
 pub fn label_set_named(cfg: &RawConfig, name: &str) -> Result<LabelSet> {
     if name == "synthetic" {
-        return Ok(mlmap_datasets::synthetic::label_set());
+        return Ok(mlmap_sim::label_set());
     }
     if let Some(set) = LabelSet::builtin(name) {
         return Ok(set);
     }
     let from_cfg = cfg.path("label_set").filter(|p| p.ends_with(name));
     let path = [from_cfg, Some(PathBuf::from(name))].into_iter().flatten().find(|p| p.is_file()).ok_or_else(|| {
-        anyhow!(
+        config_error!(
             "label set `{name}` not found: not a built-in ({}, synthetic) nor a file",
             LabelSet::builtin_names().join(", ")
         )
     })?;
-    LabelSet::from_file(&path).with_context(|| format!("label set {}", path.display()))
+    Ok(LabelSet::from_file(&path)?)
 }
 
 fn folder(cfg: &RawConfig, key: &str, default: &str) -> String {
@@ -63,9 +63,9 @@ fn folder(cfg: &RawConfig, key: &str, default: &str) -> String {
 }
 
 fn dir(cfg: &RawConfig) -> Result<PathBuf> {
-    let d = cfg.path("dir").ok_or_else(|| anyhow!("the dataset needs `dir` (the data folder)"))?;
+    let d = cfg.path("dir").ok_or_else(|| config_error!("the dataset needs `dir` (the data folder)"))?;
     if !d.is_dir() {
-        bail!("dataset folder {} does not exist", d.display());
+        fail!("dataset folder {} does not exist", d.display());
     }
     Ok(d)
 }
@@ -76,7 +76,7 @@ fn scan_num(cfg: &RawConfig) -> Result<Option<usize>> {
         Some(v) => {
             let n = v.as_i64().unwrap_or(-1);
             if n < 0 {
-                bail!("parameter `scan_num` must be non-negative, got {n}");
+                fail!("parameter `scan_num` must be non-negative, got {n}");
             }
             Ok(Some(n as usize))
         }
@@ -145,7 +145,7 @@ pub fn synthetic_world(cfg: &RawConfig) -> Result<SyntheticWorld> {
 fn stride(cfg: &RawConfig) -> Result<usize> {
     let n = cfg.i64_or("stride", 1);
     if n < 1 {
-        bail!("parameter `stride` must be at least 1, got {n}");
+        fail!("parameter `stride` must be at least 1, got {n}");
     }
     Ok(n as usize)
 }
@@ -175,7 +175,9 @@ pub fn open_camera(cfg: &RawConfig) -> Result<Option<Box<dyn CameraSource>>> {
         }
         "rgbd" => {
             let intrinsic = |k: &str| {
-                cfg.get(k).and_then(|v| v.as_f64()).ok_or_else(|| anyhow!("`format: rgbd` needs the intrinsics `{k}`"))
+                cfg.get(k)
+                    .and_then(|v| v.as_f64())
+                    .ok_or_else(|| config_error!("`format: rgbd` needs the intrinsics `{k}`"))
             };
             let max_range = cfg.f64_or("max_range", -1.0);
             let options = RgbdOptions {
@@ -195,26 +197,36 @@ pub fn open_camera(cfg: &RawConfig) -> Result<Option<Box<dyn CameraSource>>> {
 }
 
 /// Opens the configured scans. With `model`, a camera dataset's frames are
-/// labelled by the network ([`crate::segmented`]).
+/// labelled by the network (`segmented`, with the `frontend` feature).
 pub fn open(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
     let source = match cfg.path("model") {
         Some(model) => {
             let camera = open_camera(cfg)?.ok_or_else(|| {
-                anyhow!(
+                config_error!(
                     "`model` labels camera frames, but format `{}` has none (use tartanair or rgbd)",
                     format(cfg).unwrap_or_default()
                 )
             })?;
-            let threads = cfg.i64_or("model_threads", 0).max(0) as usize;
-            Box::new(crate::segmented::SegmentedSource::new(camera, &model, threads)?)
+            segmented(camera, &model, cfg)?
         }
         None => open_plain(cfg)?,
     };
     if cfg.get("traversability_from_labels").and_then(|v| v.as_bool()) == Some(true) {
-        let set = label_set(cfg)?.ok_or_else(|| anyhow!("`traversability_from_labels` needs a `label_set`"))?;
+        let set = label_set(cfg)?.ok_or_else(|| config_error!("`traversability_from_labels` needs a `label_set`"))?;
         return Ok(Box::new(TraversabilityFromLabels { inner: source, set }));
     }
     Ok(source)
+}
+
+#[cfg(feature = "frontend")]
+fn segmented(camera: Box<dyn CameraSource>, model: &Path, cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
+    let threads = cfg.i64_or("model_threads", 0).max(0) as usize;
+    Ok(Box::new(crate::segmented::SegmentedSource::new(camera, model, threads)?))
+}
+
+#[cfg(not(feature = "frontend"))]
+fn segmented(_: Box<dyn CameraSource>, model: &Path, _: &RawConfig) -> Result<Box<dyn ScanSource>> {
+    fail!("`model: {}`: this build of mlmap has no camera front end (the `frontend` feature)", model.display())
 }
 
 fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
@@ -261,7 +273,7 @@ fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
             Box::new(KittiCamera::open(dir(cfg)?, options)?)
         }
         "rosbag" => {
-            let bag = cfg.path("bag").ok_or_else(|| anyhow!("`format: rosbag` needs `bag` (the .bag file)"))?;
+            let bag = cfg.path("bag").ok_or_else(|| config_error!("`format: rosbag` needs `bag` (the .bag file)"))?;
             let topic = |k: &str| cfg.get(k).and_then(|v| v.as_str()).map(String::from);
             let options = BagOptions {
                 cloud_topic: topic("cloud_topic"),
@@ -273,7 +285,7 @@ fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
             Box::new(RosBagSource::open(bag, options)?)
         }
         other => {
-            bail!("unknown dataset format `{other}` (known: pcd, semantickitti, kitti, synthetic, tartanair, rgbd, rosbag)")
+            fail!("unknown dataset format `{other}` (known: pcd, semantickitti, kitti, synthetic, tartanair, rgbd, rosbag)")
         }
     })
 }

@@ -1,9 +1,13 @@
 //! mlmap: multilayer Bayesian kernel inference mapping.
 //!
-//! The facade over the workspace: the map core ([`core`]), the layer plugins
-//! ([`semantic`], [`occupancy`]), the dataset readers ([`datasets`]), the camera
-//! front end ([`frontend`]: ONNX segmentation, `mlmap segment`, `model:` datasets), and the
-//! configuration, evaluation and benchmark code the `mlmap` command uses.
+//! The library an application embeds: configuration with the original
+//! parameter names ([`config`]), the layer registry ([`layers`]), map set-up,
+//! loading and saving ([`setup`]) and dataset opening ([`dataset`]), over the
+//! map core ([`core`]), the layer plugins ([`semantic`], [`occupancy`],
+//! [`traversability`], [`gaussian`]), the readers ([`datasets`]) and the
+//! synthetic world ([`sim`]). It has no
+//! command line, no liboctomap and, unless the `frontend` feature is on, no
+//! onnxruntime; exports live in `mlmap-io`, the command in `mlmap-cli`.
 //!
 //! ```no_run
 //! use std::path::Path;
@@ -20,27 +24,21 @@
 //! println!("{:?}", map.value_at([1.45, 1.45, 0.25]).unwrap());
 //! ```
 pub mod allocator;
-pub mod bench;
 pub mod config;
 pub mod dataset;
-pub mod demo;
-pub mod eval;
-pub mod export;
-pub mod import;
-pub mod label;
+pub mod error;
 pub mod layers;
-pub mod octomap_baseline;
-pub mod progress;
-pub mod render;
-pub mod segment;
+#[cfg(feature = "frontend")]
 pub mod segmented;
 pub mod setup;
-pub mod summary;
 
+pub use error::{Error, Result};
 pub use mlmap_core as core;
 pub use mlmap_datasets as datasets;
+#[cfg(feature = "frontend")]
 pub use mlmap_frontend as frontend;
 pub use mlmap_gaussian as gaussian;
 pub use mlmap_occupancy as occupancy;
 pub use mlmap_semantic as semantic;
+pub use mlmap_sim as sim;
 pub use mlmap_traversability as traversability;

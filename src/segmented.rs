@@ -16,7 +16,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use anyhow::{Context, Result};
+use crate::error::Result;
 use mlmap_core::Scan;
 use mlmap_datasets::rgbd::valid_pixels;
 use mlmap_datasets::{CameraSource, DatasetError, RgbdFrame, ScanSource};
@@ -32,7 +32,7 @@ pub struct SegmentedSource {
 impl SegmentedSource {
     /// Loads `model` (with `threads` onnxruntime threads, 0 = its default) for `inner`.
     pub fn new(inner: Box<dyn CameraSource>, model: &Path, threads: usize) -> Result<Self> {
-        let segmenter = Segmenter::load(model, threads).context("cannot load the segmentation network")?;
+        let segmenter = Segmenter::load(model, threads)?;
         Ok(SegmentedSource { inner, segmenter: Mutex::new(segmenter), model: model.to_path_buf() })
     }
 

@@ -62,6 +62,36 @@ pub enum Posterior<'a> {
     Gaussian { mean: f32, variance: f32 },
 }
 
+/// What a layer's cells hold, so that exports, evaluation and drawings treat a
+/// layer by its cells, never by its kind name: a new kind that says what its
+/// cells are is exported, scored and drawn without changes elsewhere.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(tag = "cells", rename_all = "snake_case")]
+pub enum CellKind {
+    /// A distribution over `classes` classes, class 0 = free: the most probable
+    /// class, class probabilities, and FREE / OCCUPIED by that class.
+    Categorical { classes: usize },
+    /// P(occupied): FREE / OCCUPIED / UNKNOWN by the layer's thresholds.
+    Occupancy,
+    /// The probability that a cell has the property `of` (`traversable`).
+    Probability { of: String },
+    /// A real-valued field (`friction`) with a mean and a variance.
+    ScalarField { field: String },
+}
+
+impl CellKind {
+    /// Cells are FREE or OCCUPIED: the layer can stand for occupancy (OctoMap
+    /// trees, occupancy scores) and marks the surface other drawings sit on.
+    pub fn has_occupancy(&self) -> bool {
+        matches!(self, CellKind::Categorical { .. } | CellKind::Occupancy)
+    }
+
+    /// Cells have a most probable class.
+    pub fn is_categorical(&self) -> bool {
+        matches!(self, CellKind::Categorical { .. })
+    }
+}
+
 /// What a query returns for one layer.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct CellValue {
@@ -152,6 +182,8 @@ pub trait Layer: Send + Sync {
     fn reads(&self) -> Vec<String> {
         Vec::new()
     }
+    /// What a cell holds (see [`CellKind`]).
+    fn cell_kind(&self) -> CellKind;
     /// `f32` statistics per cell.
     fn channels(&self) -> usize;
     /// Rejects a scan this layer cannot use, before any layer changes.

@@ -57,7 +57,6 @@ pub mod pointcloud2;
 pub mod rgbd;
 pub mod rosbag;
 pub mod source;
-pub mod synthetic;
 pub mod tartanair;
 
 #[cfg(test)]

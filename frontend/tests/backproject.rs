@@ -2,8 +2,8 @@
 
 mod common;
 
-use mlmap_datasets::synthetic::{CameraFrame, NO_SURFACE};
 use mlmap_frontend::{backproject, BackprojectError, Intrinsics, Segmentation, Segmenter};
+use mlmap_sim::{CameraFrame, NO_SURFACE};
 
 const CLASSES: usize = 14;
 

@@ -5,6 +5,7 @@
 
 pub mod cloud;
 pub mod dataset_node;
+pub mod drawings;
 pub mod ingest;
 pub mod markers;
 pub mod msg;
@@ -14,6 +15,7 @@ pub mod tf;
 
 /// Initialises ROS as `name` and runs `body`; a startup error is logged and exits with status 1.
 pub fn run_node(name: &str, body: impl FnOnce() -> anyhow::Result<()>) {
+    mlmap::allocator::keep_freed_buffers();
     rosrust::init(name);
     if let Err(e) = body() {
         rosrust::ros_err!("{name}: {e:#}");

@@ -6,19 +6,19 @@
 //! map's real resolution (the original hard-coded 0.1 m and drew cubes at the
 //! wrong size at other resolutions); the empty levels go out as DELETE, which
 //! RViz accepts where it reports an empty ADD as an error. Which cells and colours:
-//! - semantic: OCCUPIED cells in their class's label-set colour;
-//! - traversability (and any Beta layer that is not occupancy): cells with
+//! - semantic (layers of classes): OCCUPIED cells in their class's label-set colour;
+//! - traversability (probability layers): cells with
 //!   evidence, green if P(traversable) > 0.5 else red — only where the map's
-//!   semantic layer (if any) is OCCUPIED, as the original;
+//!   first layer of classes (if any) is OCCUPIED, as the original;
 //! - variance maps: the same cells, jet colours of the variance over
 //!   `[0, largest variance seen this session]`;
-//! - Gaussian layers: known cells, jet colours of the mean over its current range;
+//! - scalar fields (Gaussian layers): known cells, jet colours of the mean over its current range;
 //! - occupancy: OCCUPIED cells coloured by height (hue wheel over
 //!   `[min_z, max_z]`, the map's extent when they are equal) and FREE cells grey.
 
-use mlmap::export::{known_cells, Palette};
-use mlmap::render::jet;
 use mlmap_core::{categorical_argmax, CellIndex, CellState, CellValue, Layer, Map, Posterior};
+use mlmap_io::export::{known_cells, Palette};
+use mlmap_io::render::jet;
 
 use crate::msg::geometry_msgs::Point;
 use crate::msg::std_msgs::ColorRGBA;
@@ -100,7 +100,7 @@ pub fn semantic_cubes(map: &Map, layer: &dyn Layer, palette: &Palette) -> Cubes 
 /// calls OCCUPIED. The semantic block is looked up once per block, not per cell.
 fn drawn_cells(map: &Map, layer: &dyn Layer) -> Vec<(CellIndex, CellValue)> {
     let (_, grid) = map.layer(layer.name()).expect("layer of this map");
-    let semantic = map.layers().find(|(l, _)| l.kind() == "semantic");
+    let semantic = map.layers().find(|(l, _)| l.cell_kind().is_categorical());
     let geo = map.geometry();
     let mut cells = Vec::new();
     for (key, block) in grid.iter() {
@@ -145,7 +145,7 @@ pub fn field_cubes(map: &Map, layer: &dyn Layer) -> Cubes {
 
 /// Jet colours of the variance over `[0, max_seen]`; raises `max_seen` to this map's largest.
 pub fn variance_cubes(map: &Map, layer: &dyn Layer, max_seen: &mut f32) -> Cubes {
-    let cells: Vec<(CellIndex, CellValue)> = if layer.kind() == "semantic" {
+    let cells: Vec<(CellIndex, CellValue)> = if layer.cell_kind().is_categorical() {
         let (_, grid) = map.layer(layer.name()).expect("layer of this map");
         known_cells(map, layer, grid).into_iter().filter(|(_, v)| v.state == CellState::Occupied).collect()
     } else {

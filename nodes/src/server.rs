@@ -13,23 +13,13 @@ use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, Result};
 use mlmap::config::RawConfig;
-use mlmap::export::{export, resolve_palette, ExportOptions, Format, Palette};
-use mlmap::render::jet;
 use mlmap_core::{Map, Scan};
+use mlmap_io::export::{export, ExportOptions, Format};
 
-use crate::markers::{binary_cubes, field_cubes, marker_array, occupancy_cubes, semantic_cubes, variance_cubes, Cubes};
+use crate::drawings::{draw, plan, Drawing};
+use crate::markers::{marker_array, occupancy_cubes, Cubes};
 use crate::msg::std_srvs::{Trigger, TriggerRes};
 use crate::msg::visualization_msgs::MarkerArray;
-
-/// What one marker topic shows.
-enum Drawing {
-    Semantic(Palette),
-    Binary,
-    Field,
-    Variance,
-    Occupied,
-    Free,
-}
 
 struct Topic {
     layer: String,
@@ -58,56 +48,18 @@ pub struct MapServer {
     files: Arc<(PathBuf, Option<PathBuf>)>,
 }
 
-/// A class palette for a semantic layer no label set describes: jet over the classes.
-fn fallback_palette(classes: usize) -> Palette {
-    let colors = (0..classes).map(|k| jet(k as f64 / (classes.max(2) - 1) as f64)).collect();
-    Palette { name: "jet".into(), colors }
-}
-
 fn advertise(topic: &str) -> Result<rosrust::Publisher<MarkerArray>> {
     let mut p = rosrust::publish(topic, 2).map_err(|e| anyhow!("cannot advertise {topic}: {e}"))?;
     p.set_latching(true);
     Ok(p)
 }
 
-/// Marker topics of a map's layers, with the original names for the first layer.
+/// The marker topics of a map's layers, advertised.
 fn topics(map: &Map, cfg: &RawConfig) -> Result<Vec<Topic>> {
-    let mut out = Vec::new();
-    let label_set = cfg.get("label_set").and_then(|v| v.as_str());
-    for (i, (layer, _)) in map.layers().enumerate() {
-        let name = layer.name().to_string();
-        let own = format!("/{name}_map");
-        let main = |default: &str| if i == 0 { cfg.str_or("topic", default).to_string() } else { own.clone() };
-        let variance = format!("~{name}_variance_map");
-        let mut add = |topic: String, drawing: Drawing| -> Result<()> {
-            out.push(Topic { layer: name.clone(), drawing, publisher: advertise(&topic)? });
-            Ok(())
-        };
-        match layer.kind() {
-            "semantic" => {
-                let palette = resolve_palette(layer, label_set).unwrap_or_else(|e| {
-                    rosrust::ros_warn!("layer `{name}`: {e}; colouring classes with jet");
-                    fallback_palette(layer.class_names().len())
-                });
-                add(main("/semantic_map"), Drawing::Semantic(palette))?;
-                add(variance, Drawing::Variance)?;
-            }
-            "occupancy" => {
-                add(main("/occupied_cells_vis_array"), Drawing::Occupied)?;
-                let free = cfg.get("topic_free").or(cfg.get("topic2")).and_then(|v| v.as_str());
-                add(free.unwrap_or("/free_cells_vis_array").to_string(), Drawing::Free)?;
-            }
-            "gaussian" => {
-                add(own.clone(), Drawing::Field)?;
-                add(variance, Drawing::Variance)?;
-            }
-            _ => {
-                add(own.clone(), Drawing::Binary)?;
-                add(variance, Drawing::Variance)?;
-            }
-        }
-    }
-    Ok(out)
+    plan(map, cfg)
+        .into_iter()
+        .map(|p| Ok(Topic { publisher: advertise(&p.topic)?, layer: p.layer, drawing: p.drawing }))
+        .collect()
 }
 
 impl MapServer {
@@ -209,18 +161,15 @@ impl MapServer {
             let t = &self.topics[j];
             let (layer, _) = state.map.layer(&t.layer).expect("topic of a map layer");
             let cubes: Cubes = match &t.drawing {
-                Drawing::Semantic(palette) => semantic_cubes(&state.map, layer, palette),
-                Drawing::Binary => binary_cubes(&state.map, layer),
-                Drawing::Field => field_cubes(&state.map, layer),
-                Drawing::Variance => {
-                    let max = state.variance_max.entry(t.layer.clone()).or_insert(0.0);
-                    variance_cubes(&state.map, layer, max)
-                }
                 Drawing::Occupied | Drawing::Free => {
                     let pair = occupancy
                         .entry(t.layer.as_str())
                         .or_insert_with(|| occupancy_cubes(&state.map, layer, self.min_z, self.max_z));
                     std::mem::take(if matches!(t.drawing, Drawing::Occupied) { &mut pair.0 } else { &mut pair.1 })
+                }
+                other => {
+                    let max = state.variance_max.entry(t.layer.clone()).or_insert(0.0);
+                    draw(other, &state.map, layer, max, (self.min_z, self.max_z))
                 }
             };
             arrays.push(marker_array(&cubes, res, &self.frame, stamp));

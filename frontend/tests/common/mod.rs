@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use mlmap_datasets::synthetic::{SyntheticConfig, SyntheticWorld};
+use mlmap_sim::{SyntheticConfig, SyntheticWorld};
 
 /// The repository root (the workspace above this crate).
 pub fn repo_root() -> PathBuf {

@@ -4,6 +4,7 @@
 //! cloud with TF and maps it into the layers of its configuration; publishes
 //! markers per layer and offers `~save_map` and `~reset`.
 
+use mlmap_core::CellKind;
 use mlmap_nodes::ingest::{describe, scan_of, Placement};
 use mlmap_nodes::msg::sensor_msgs::PointCloud2;
 use mlmap_nodes::{params, run_node, server::MapServer, tf::TfListener};
@@ -14,7 +15,13 @@ fn main() {
         let map = mlmap::setup::new_map(&cfg)?;
         let scalar_fields = match cfg.structured::<Vec<String>>("scalar_fields")? {
             Some(f) => f,
-            None => map.layers().filter(|(l, _)| l.kind() == "gaussian").map(|(l, _)| l.name().to_string()).collect(),
+            None => map
+                .layers()
+                .filter_map(|(l, _)| match l.cell_kind() {
+                    CellKind::ScalarField { field } => Some(field),
+                    _ => None,
+                })
+                .collect(),
         };
         let layers = map.layer_names().join(", ");
         let (server, _services) = MapServer::start(map, &cfg, "map")?;

@@ -1,7 +1,7 @@
 //! The Gaussian layer as a map plugin.
 
 use mlmap_core::{
-    CellState, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result, UpdateContext,
+    CellKind, CellState, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result, UpdateContext,
 };
 
 use crate::params::GaussianParams;
@@ -29,6 +29,10 @@ impl Layer for GaussianLayer {
 
     fn kind(&self) -> &'static str {
         "gaussian"
+    }
+
+    fn cell_kind(&self) -> CellKind {
+        CellKind::ScalarField { field: self.params.field.clone() }
     }
 
     fn channels(&self) -> usize {

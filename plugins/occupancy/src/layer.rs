@@ -1,6 +1,6 @@
 //! The occupancy layer as a map plugin.
 
-use mlmap_core::{CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result, UpdateContext};
+use mlmap_core::{CellKind, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result, UpdateContext};
 
 use crate::params::OccupancyParams;
 use crate::posterior::occupancy_value;
@@ -27,6 +27,10 @@ impl Layer for OccupancyLayer {
 
     fn kind(&self) -> &'static str {
         "occupancy"
+    }
+
+    fn cell_kind(&self) -> CellKind {
+        CellKind::Occupancy
     }
 
     fn channels(&self) -> usize {

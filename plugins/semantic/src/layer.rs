@@ -1,8 +1,8 @@
 //! The semantic layer as a map plugin.
 
 use mlmap_core::{
-    categorical_argmax, CellState, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result,
-    UpdateContext,
+    categorical_argmax, CellKind, CellState, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan,
+    Result, UpdateContext,
 };
 
 use crate::params::SemanticParams;
@@ -34,6 +34,10 @@ impl Layer for SemanticLayer {
 
     fn kind(&self) -> &'static str {
         "semantic"
+    }
+
+    fn cell_kind(&self) -> CellKind {
+        CellKind::Categorical { classes: self.params.num_class }
     }
 
     fn channels(&self) -> usize {

@@ -1,7 +1,7 @@
 //! The traversability layer as a map plugin.
 
 use mlmap_core::{
-    CellState, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result, UpdateContext,
+    CellKind, CellState, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result, UpdateContext,
 };
 
 use crate::params::{Source, TraversabilityParams};
@@ -36,6 +36,10 @@ impl Layer for TraversabilityLayer {
 
     fn reads(&self) -> Vec<String> {
         self.params.reads()
+    }
+
+    fn cell_kind(&self) -> CellKind {
+        CellKind::Probability { of: "traversable".into() }
     }
 
     fn channels(&self) -> usize {

@@ -1,0 +1,429 @@
+//! The `mlmap` command.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{anyhow, bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use mlmap::{config, dataset, setup};
+use mlmap_cli::{bench, eval, progress, summary};
+use serde_json::json;
+
+#[derive(Parser)]
+#[command(name = "mlmap", version, about = "Multilayer Bayesian kernel inference mapping")]
+struct Cli {
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    /// Print a machine-readable JSON summary on stdout.
+    #[arg(long, global = true)]
+    json: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Args, Clone)]
+struct ConfigArgs {
+    /// Method YAML (config/methods/*.yaml).
+    #[arg(long)]
+    method: Option<PathBuf>,
+    /// Dataset YAML (config/datasets/*.yaml); its values override the method's.
+    #[arg(long)]
+    dataset: Option<PathBuf>,
+    /// Override any parameter: --set key=value (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The whole pipeline on the built-in synthetic world: map, evaluate, write
+    /// DIR/map.mlmap, DIR/metrics.json and PNG images; print the table.
+    Demo {
+        #[arg(long, default_value = "demo_out")]
+        out: PathBuf,
+        /// Override a built-in parameter: --set key=value (repeatable; `synthetic.seed=11`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Map the camera frames labelled by this ONNX network instead of the simulated
+        /// network's LiDAR labels (same as --set model=FILE).
+        #[arg(long)]
+        model: Option<PathBuf>,
+    },
+    /// Segment every PNG/JPG of a folder with the ONNX network: writes OUT/<stem>_semantic.png
+    /// (class ids), OUT/<stem>_traversability.png (round(255·P(traversable))) and
+    /// OUT/<stem>_overlay.png (image blended with the label set's colours).
+    Segment {
+        /// ONNX model (input `image`, outputs `semantic_logits`, `traversability_logits`).
+        #[arg(long)]
+        model: PathBuf,
+        /// Folder of images (sorted by name).
+        #[arg(long)]
+        images: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// Label set for the overlay colours (built-in name or file; default: synthetic).
+        #[arg(long)]
+        label_set: Option<String>,
+        /// Images per network run (consecutive images of the same size are batched).
+        #[arg(long, default_value_t = 1)]
+        batch: usize,
+    },
+    /// Map a dataset and write DIR/map.mlmap and DIR/summary.json.
+    Run {
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Every layer's value at a point.
+    Query {
+        #[arg(long)]
+        map: PathBuf,
+        /// x,y,z in the map frame.
+        #[arg(long, allow_hyphen_values = true)]
+        point: String,
+    },
+    /// Evaluate a map.
+    Eval {
+        #[command(subcommand)]
+        what: EvalCommand,
+    },
+    /// Time the mapping of a dataset: per-scan median/min/max and peak memory.
+    Bench {
+        #[command(flatten)]
+        cfg: ConfigArgs,
+    },
+    /// Parameters, layers, cell counts and memory of a map file.
+    Info { map: PathBuf },
+    /// Export a map: OctoMap .bt / .ot, PLY of cell centres, top-down PNG (see src/export/mod.rs).
+    Export {
+        map: PathBuf,
+        /// bt | ot | ply | png.
+        #[arg(long)]
+        format: String,
+        /// Layer to export (default: by format; PLY: all layers).
+        #[arg(long)]
+        layer: Option<String>,
+        /// occupancy | class | mean | variance (default: by the layer's kind).
+        #[arg(long)]
+        field: Option<String>,
+        /// Label set for class colours (built-in name, file, or config/labels/NAME.yaml).
+        #[arg(long)]
+        labels: Option<String>,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// OctoMap baseline: map the scans with liboctomap's insertPointCloud (same
+    /// resolution and max_range), write FILE (.bt, or .ot by its name), report ms per scan.
+    Octomap {
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        model: mlmap_cli::octomap_baseline::SensorModelArgs,
+    },
+    /// Self-supervised traversability labels: elevation map from the scans, slope/step/roughness
+    /// filters, projection into the camera frames (synthetic world), IoU against the ground truth;
+    /// writes label PNGs, grid PNGs and DIR/summary.json. `--set label.window=N|all`,
+    /// `label.semantic=none|pixel|cells`, `label.drift_seed=N`, ... (see src/label.rs).
+    Label {
+        /// Dataset YAML (synthetic, semantickitti or `format: tartanair` with `dir`).
+        #[arg(long)]
+        dataset: PathBuf,
+        /// Labelling config YAML (config/labeling/*.yaml); default by dataset.
+        #[arg(long)]
+        method: Option<PathBuf>,
+        /// Override a dataset parameter or a `label.*` option: --set key=value (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Publish a dataset as PointCloud2 + TF to a ROS master (runs `mlmap-play`, built with
+    /// the ROS nodes; `mlmap play --help` lists its options).
+    #[command(disable_help_flag = true)]
+    Play {
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+}
+
+#[derive(Subcommand)]
+enum EvalCommand {
+    /// Occupancy precision/recall/F1/IoU and unknown share against an OctoMap truth (.bt/.ot).
+    Occupancy {
+        #[arg(long)]
+        truth: PathBuf,
+        /// An mlmap map (its occupancy layer, else its semantic layer).
+        #[arg(long, required_unless_present = "octomap", conflicts_with = "octomap")]
+        map: Option<PathBuf>,
+        /// An OctoMap .bt / .ot file.
+        #[arg(long)]
+        octomap: Option<PathBuf>,
+        /// Layer of --map to score.
+        #[arg(long)]
+        layer: Option<String>,
+    },
+    /// Point-query mIoU (S-BKI protocol) against the dataset's ground truth.
+    Points {
+        #[arg(long)]
+        map: PathBuf,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// Semantic layer to score.
+        #[arg(long, default_value = "semantic")]
+        layer: String,
+    },
+    /// Traversability IoU of single-frame segmentation vs map layers: image
+    /// reprojection on the synthetic world, point queries on LiDAR datasets.
+    Traversability {
+        #[arg(long)]
+        map: PathBuf,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// Traversability layers to score (repeatable).
+        #[arg(long = "layer", default_values = ["traversability", "semantic_traversability"])]
+        layers: Vec<String>,
+    },
+}
+
+fn load_config(a: &ConfigArgs) -> Result<config::RawConfig> {
+    let c = config::load(a.method.as_deref(), a.dataset.as_deref(), &a.sets)?;
+    for w in &c.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(c)
+}
+
+fn parse_point(s: &str) -> Result<[f64; 3]> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f64>().map_err(|_| anyhow!("--point {s}: `{t}` is not a number")))
+        .collect::<Result<_>>()?;
+    if v.len() != 3 {
+        bail!("--point {s}: expected x,y,z");
+    }
+    Ok([v[0], v[1], v[2]])
+}
+
+fn print(json_mode: bool, value: &serde_json::Value, human: impl FnOnce() -> String) {
+    if json_mode {
+        println!("{}", serde_json::to_string_pretty(value).expect("json"));
+    } else {
+        print!("{}", human());
+    }
+}
+
+fn run(cli: &Cli) -> Result<()> {
+    match &cli.command {
+        Command::Demo { out, sets, model } => {
+            let mut sets = sets.clone();
+            if let Some(m) = model {
+                // A JSON string is a YAML scalar that survives any path.
+                sets.push(format!("model={}", serde_json::to_string(&m.display().to_string())?));
+            }
+            let outcome = mlmap_cli::demo::run(out, &sets)?;
+            print(cli.json, &outcome.metrics, || {
+                format!(
+                    "{}written to {}: map.mlmap, metrics.json, {} images ({:.1} s)\n",
+                    mlmap_cli::demo::table(&outcome.metrics),
+                    out.display(),
+                    outcome.metrics["images"].as_array().map_or(0, |a| a.len()),
+                    outcome.metrics["seconds"].as_f64().unwrap_or(0.0)
+                )
+            });
+        }
+        Command::Segment { model, images, out, label_set, batch } => {
+            let threads = cli.threads.unwrap_or(0);
+            let (v, human) = mlmap_cli::segment::run_cli(model, images, out, threads, *batch, label_set.as_deref())?;
+            print(cli.json, &v, || human);
+        }
+        Command::Run { cfg, out } => {
+            let c = load_config(cfg)?;
+            let source = dataset::open(&c)?;
+            let mut map = setup::new_map(&c)?;
+            std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+            let t = Instant::now();
+            let bar = progress::bar(source.len() as u64, "mapping");
+            for i in 0..source.len() {
+                let scan = source.scan(i)?;
+                map.insert(&scan).with_context(|| format!("scan {i} of {}", source.describe()))?;
+                bar.inc(1);
+            }
+            bar.finish_and_clear();
+            let seconds = t.elapsed().as_secs_f64();
+            let path = out.join("map.mlmap");
+            setup::save_map(&map, &path)?;
+            let s = summary::summarize(&map, Some(&path));
+            let mut v = serde_json::to_value(&s)?;
+            v["seconds"] = json!(seconds);
+            v["dataset"] = json!(source.describe());
+            v["config"] = c.to_json();
+            std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&v)?)
+                .with_context(|| format!("cannot write {}", out.join("summary.json").display()))?;
+            print(cli.json, &v, || format!("{}map written to {} ({seconds:.2} s)\n", s.table(), path.display()));
+        }
+        Command::Query { map, point } => {
+            let p = parse_point(point)?;
+            let m = setup::load_map(map)?;
+            let values = m.value_at(p)?;
+            let obj: serde_json::Map<String, serde_json::Value> =
+                values.iter().map(|(n, v)| (n.clone(), serde_json::to_value(v).expect("json"))).collect();
+            let v = json!({ "point": p, "layers": obj });
+            print(cli.json, &v, || {
+                values.iter().map(|(n, v)| format!("{n}: {}\n", serde_json::to_string(v).expect("json"))).collect()
+            });
+        }
+        Command::Eval { what: EvalCommand::Points { map, cfg, layer } } => {
+            let c = load_config(cfg)?;
+            let m = setup::load_map(map)?;
+            let source = dataset::open(&c)?;
+            let names = m.layer(layer).map(|(l, _)| l.class_names()).unwrap_or_default();
+            let e = eval::eval_points(&m, layer, source.as_ref(), &names)?;
+            let v = serde_json::to_value(&e)?;
+            print(cli.json, &v, || {
+                let mut t = format!(
+                    "{} points, {} classes present\ninput mIoU {:.2}  map mIoU {:.2}  (accuracy {:.2} / {:.2})\n",
+                    e.points, e.classes_present, e.input_miou, e.map_miou, e.input_accuracy, e.map_accuracy
+                );
+                for c in &e.per_class {
+                    t.push_str(&format!(
+                        "{:>3} {:<14} {:>8}  {:6.2}  {:6.2}\n",
+                        c.class, c.name, c.gt_points, c.input_iou, c.map_iou
+                    ));
+                }
+                t
+            });
+        }
+        Command::Eval { what: EvalCommand::Traversability { map, cfg, layers } } => {
+            let c = load_config(cfg)?;
+            let m = setup::load_map(map)?;
+            let names: Vec<&str> = layers.iter().map(String::as_str).collect();
+            let (protocol, t) = eval::traversability_table(&m, &c, &names)?;
+            let row = |r: &eval::IouRow| json!({"untraversable_iou": r.untraversable_iou, "traversable_iou": r.traversable_iou, "mean_iou": r.mean_iou});
+            let mut v = json!({ "protocol": protocol, "samples": t.samples, "segmentation": row(&t.segmentation) });
+            for (n, r) in &t.layers {
+                v[n.as_str()] = row(r);
+            }
+            let voxel = eval::synthetic_voxel_table(&m, &c, &names)?;
+            if let Some(vx) = &voxel {
+                let mut vj = json!({ "cells": vx.cells, "segmentation": row(&vx.segmentation) });
+                for (n, r) in &vx.layers {
+                    vj[n.as_str()] = row(r);
+                }
+                v["voxel"] = vj;
+            }
+            print(cli.json, &v, || {
+                let mut s = format!("{protocol}, {} samples          untrav.   trav.    mean\n", t.samples);
+                let line = |n: &str, r: &eval::IouRow| {
+                    format!("{n:<28} {:>7.2} {:>7.2} {:>7.2}\n", r.untraversable_iou, r.traversable_iou, r.mean_iou)
+                };
+                s.push_str(&line("segmentation", &t.segmentation));
+                for (n, r) in &t.layers {
+                    s.push_str(&line(n, r));
+                }
+                if let Some(vx) = &voxel {
+                    s.push_str(&format!("voxels, {} cells\n", vx.cells));
+                    s.push_str(&line("last network call per cell", &vx.segmentation));
+                    for (n, r) in &vx.layers {
+                        s.push_str(&line(n, r));
+                    }
+                }
+                s
+            });
+        }
+        Command::Bench { cfg } => {
+            let c = load_config(cfg)?;
+            let source = dataset::open(&c)?;
+            let mut map = setup::new_map(&c)?;
+            let bar = progress::bar(source.len() as u64, "bench");
+            let r = bench::bench(&mut map, source.as_ref(), |_| bar.inc(1))?;
+            bar.finish_and_clear();
+            let v = serde_json::to_value(&r)?;
+            print(cli.json, &v, || {
+                let stages: Vec<String> =
+                    r.stages_ms.iter().map(|s| format!("{} {:.2}", s.name, s.ms.median)).collect();
+                format!(
+                    "{} scans, {} threads, layers {:?}\nper scan: median {:.2} ms  min {:.2}  max {:.2}\nstage medians (ms): {}\npeak RSS {:.1} MB, {} blocks, {} cells, {:.1} bytes/cell\n",
+                    r.scans, r.threads, r.layers, r.per_scan_ms.median, r.per_scan_ms.min, r.per_scan_ms.max, stages.join(", "), r.peak_rss_mb, r.blocks, r.cells, r.bytes_per_cell
+                )
+            });
+        }
+        Command::Play { args } => play(args)?,
+        Command::Label { dataset, method, sets, out } => {
+            let v = mlmap_cli::label::run(dataset, method.as_deref(), sets, out)?;
+            print(cli.json, &v, || format!("{}{}", mlmap_cli::label::table(&v), mlmap_cli::label::written_to(out, &v)));
+        }
+        Command::Export { map, format, layer, field, labels, out } => {
+            let (v, human) = mlmap_cli::export::run_cli(map, format, layer, field, labels, out)?;
+            print(cli.json, &v, || human);
+        }
+        Command::Octomap { cfg, out, model } => {
+            let c = load_config(cfg)?;
+            let (v, human) = mlmap_cli::octomap_baseline::run_cli(&c, model, out)?;
+            print(cli.json, &v, || human);
+        }
+        Command::Eval { what: EvalCommand::Occupancy { truth, map, octomap, layer } } => {
+            let (v, human) = eval::run_occupancy_cli(truth, map.as_deref(), octomap.as_deref(), layer.as_deref())?;
+            print(cli.json, &v, || human);
+        }
+        Command::Info { map } => {
+            let m = setup::load_map(map)?;
+            let s = summary::summarize(&m, Some(map));
+            let mut v = serde_json::to_value(&s)?;
+            v["params"] = serde_json::to_value(m.params())?;
+            v["file_bytes"] = json!(std::fs::metadata(map).map(|x| x.len()).unwrap_or(0));
+            print(cli.json, &v, || {
+                let p = m.params();
+                format!(
+                    "{}resolution {} m, block_depth {}, sf2 {}, ell {}, compat {:?}\nlayers: {}\n",
+                    s.table(),
+                    p.geometry.resolution(),
+                    p.geometry.block_depth(),
+                    p.kernel.sf2,
+                    p.kernel.ell,
+                    p.compat(),
+                    m.layer_names().join(", ")
+                )
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Runs `mlmap-play` from beside this executable (it needs rosrust, so it is
+/// built in the `nodes/` crate, not in this one).
+fn play(args: &[String]) -> Result<()> {
+    let exe = std::env::current_exe()?;
+    let player = exe.with_file_name("mlmap-play");
+    if !player.exists() {
+        anyhow::bail!(
+            "mlmap play needs {}: build the ROS nodes with `cargo build --release -p mlmap-nodes` \
+             (scripts/setup.sh installs Debian's ROS)",
+            player.display()
+        );
+    }
+    let status = std::process::Command::new(&player).args(args).status()?;
+    if !status.success() {
+        anyhow::bail!("{} exited with {status}", player.display());
+    }
+    Ok(())
+}
+
+fn main() {
+    let cli = Cli::parse();
+    mlmap::allocator::keep_freed_buffers();
+    if let Some(n) = cli.threads {
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global() {
+            eprintln!("error: cannot start {n} threads: {e}");
+            std::process::exit(1);
+        }
+    }
+    if let Err(e) = run(&cli) {
+        let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+        eprintln!("error: {}", chain.join(": "));
+        std::process::exit(1);
+    }
+}

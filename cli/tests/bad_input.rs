@@ -1,0 +1,96 @@
+//! Bad input gets a clear error naming it, or a documented skip, never a
+//! panic, and never changes the map.
+
+mod common;
+
+use common::{config, map_dataset, shared_data};
+use mlmap::core::{file, Scan};
+
+fn toy_map() -> Option<mlmap::core::Map> {
+    shared_data("la3dm-sim/sim_unstructured_annotated")?;
+    Some(map_dataset(&config("semantic_bki.yaml", "sim_unstructured_annotated.yaml", &["scan_num=3"])))
+}
+
+#[test]
+fn labels_at_or_above_num_class_are_rejected_without_touching_the_map() {
+    let Some(mut map) = toy_map() else { return };
+    let before = file::to_bytes(&map);
+    let mut scan = Scan::in_map_frame(vec![[1.0, 1.0, 0.2], [1.1, 1.0, 0.2]], [0.0, 0.0, 0.5]);
+    scan.labels = Some(vec![1, 4]);
+    let err = map.insert(&scan).unwrap_err().to_string();
+    assert!(err.contains("label 4") && err.contains("num_class 4") && err.contains("scan 3"), "{err}");
+    assert_eq!(file::to_bytes(&map), before);
+}
+
+#[test]
+fn la3dm_mode_ignores_out_of_range_labels_as_the_original() {
+    if shared_data("la3dm-sim/sim_unstructured_annotated").is_none() {
+        return;
+    }
+    let cfg = config("semantic_bki.yaml", "sim_unstructured_annotated.yaml", &["compat=la3dm", "scan_num=1"]);
+    let mut map = mlmap::setup::new_map(&cfg).unwrap();
+    let mut scan = Scan::in_map_frame(vec![[1.0, 1.0, 0.2]], [0.0, 0.0, 0.5]);
+    scan.labels = Some(vec![9]);
+    map.insert(&scan).unwrap();
+}
+
+#[test]
+fn empty_scans_and_nan_points_are_skipped() {
+    let Some(mut map) = toy_map() else { return };
+    let before = file::to_bytes(&map);
+    let mut empty = Scan::in_map_frame(Vec::new(), [0.0; 3]);
+    empty.labels = Some(Vec::new());
+    let r = map.insert(&empty).unwrap();
+    assert_eq!(r.hits, 0);
+    let mut nan = Scan::in_map_frame(vec![[f32::NAN, 0.0, 0.0], [0.0, f32::INFINITY, 0.0]], [0.0; 3]);
+    nan.labels = Some(vec![1, 2]);
+    let r = map.insert(&nan).unwrap();
+    assert_eq!((r.hits, r.dropped_non_finite), (0, 2));
+    // Only the scan counter moved.
+    let after = mlmap_cli::summary::summarize(&map, None);
+    let was = mlmap::setup::load_map_from_bytes(&before).unwrap();
+    assert_eq!(after.cells, mlmap_cli::summary::summarize(&was, None).cells);
+}
+
+#[test]
+fn coordinates_outside_the_key_range_are_an_error() {
+    // Without a range limit (in exact mode returns beyond max_range are simply dropped).
+    if shared_data("la3dm-sim/sim_unstructured_annotated").is_none() {
+        return;
+    }
+    let mut map =
+        map_dataset(&config("semantic_bki.yaml", "sim_unstructured_annotated.yaml", &["scan_num=3", "max_range=-1"]));
+    let before = file::to_bytes(&map);
+    let mut scan = Scan::in_map_frame(vec![[1.0, 1.0, 0.2], [1.0e6, 0.0, 0.0]], [0.0; 3]);
+    scan.labels = Some(vec![1, 1]);
+    let err = map.insert(&scan).unwrap_err().to_string();
+    assert!(err.contains("outside the key range"), "{err}");
+    assert_eq!(file::to_bytes(&map), before);
+}
+
+#[test]
+fn scans_without_labels_are_rejected_by_a_semantic_layer() {
+    let Some(mut map) = toy_map() else { return };
+    let scan = Scan::in_map_frame(vec![[1.0, 1.0, 0.2]], [0.0; 3]);
+    let err = map.insert(&scan).unwrap_err().to_string();
+    assert!(err.contains("needs per-point labels"), "{err}");
+}
+
+#[test]
+fn bad_parameters_are_errors_naming_them() {
+    if shared_data("la3dm-sim/sim_unstructured_annotated").is_none() {
+        return;
+    }
+    for (set, word) in [
+        ("resolution=-0.1", "resolution"),
+        ("block_depth=1", "block_depth"),
+        ("ell=0", "ell"),
+        ("free_resolution=0", "free_resolution"),
+        ("compat=fast", "compat"),
+        ("num_class=1", "num_class"),
+    ] {
+        let cfg = config("semantic_bki.yaml", "sim_unstructured_annotated.yaml", &[set]);
+        let err = format!("{:#}", mlmap::setup::new_map(&cfg).err().unwrap_or_else(|| panic!("{set} accepted")));
+        assert!(err.contains(word), "{set}: {err}");
+    }
+}
