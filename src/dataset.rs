@@ -1,5 +1,6 @@
 //! Opening the dataset a configuration describes.
 
+use mlmap_core::TRAVERSABILITY;
 use std::path::{Path, PathBuf};
 
 use crate::error::{config_error, fail, Result};
@@ -115,7 +116,7 @@ impl ScanSource for TraversabilityFromLabels {
 
     fn scan(&self, i: usize) -> Result<mlmap_core::Scan, mlmap_datasets::DatasetError> {
         let mut scan = self.inner.scan(i)?;
-        scan.traversability = scan.labels.as_deref().map(|l| self.derive(l));
+        scan.set_field(TRAVERSABILITY, scan.labels.as_deref().map(|l| self.derive(l)));
         Ok(scan)
     }
 

@@ -7,6 +7,7 @@
 
 mod common;
 
+use mlmap::core::TRAVERSABILITY;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -260,7 +261,7 @@ fn rgbd_frames_map_through_run_with_the_network() {
     let (with_truth, _) = map_agreement(&map, source.as_ref(), &|i| source.ground_truth(i).unwrap().unwrap());
     assert!(with_truth > 0.75, "map agrees with the truth on {with_truth}");
     // The network's traversability is in the scans.
-    let t = source.scan(0).unwrap().traversability.unwrap();
+    let t = source.scan(0).unwrap().fields.remove(TRAVERSABILITY).unwrap();
     assert!(t.iter().all(|p| (0.0..=1.0).contains(p)));
 }
 
@@ -355,6 +356,6 @@ fn tartanair_frames_labelled_by_the_network_keep_the_readers_points() {
         assert!((0..3).all(|k| (p[k] - q[k]).abs() <= 1e-5 * p[2].abs().max(1.0)), "{p:?} vs {q:?}");
     }
     assert_eq!(a.to_map, b.to_map);
-    assert!(b.labels.unwrap().iter().all(|&l| l < 256));
-    assert_eq!(b.traversability.unwrap().len(), a.len());
+    assert!(b.labels.as_ref().unwrap().iter().all(|&l| l < 256));
+    assert_eq!(b.field(TRAVERSABILITY).unwrap().len(), a.len());
 }

@@ -1,6 +1,7 @@
 //! Layer plugins working together through the orchestrator, on small scans
 //! whose posteriors have closed forms.
 
+use mlmap::core::TRAVERSABILITY;
 use mlmap::core::{
     Compat, Geometry, KernelForm, KernelTable, Layer, Map, MapParams, PrepareParams, Scan, SparseKernel,
 };
@@ -82,21 +83,25 @@ fn road_and_wall() -> Scan {
     let mut scan = Scan::in_map_frame(pts, [0.0, 0.0, 1.0]);
     scan.labels = Some((0..200).map(|i| if i < 100 { 1 } else { 2 }).collect());
     // The network calls 30 % of the road untraversable.
-    scan.traversability = Some(
-        (0..200)
-            .map(|i| {
-                if i < 100 {
-                    if i % 10 < 3 {
-                        0.0
+    scan.set_field(
+        TRAVERSABILITY,
+        Some(
+            (0..200)
+                .map(|i| {
+                    if i < 100 {
+                        if i % 10 < 3 {
+                            0.0
+                        } else {
+                            1.0
+                        }
                     } else {
-                        1.0
+                        0.0
                     }
-                } else {
-                    0.0
-                }
-            })
-            .collect(),
+                })
+                .collect(),
+        ),
     );
+
     scan
 }
 

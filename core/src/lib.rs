@@ -27,7 +27,6 @@ pub mod integrate;
 pub mod kernel;
 pub mod layer;
 pub mod map;
-pub mod normal;
 pub mod par;
 pub mod prepare;
 pub mod radix;
@@ -47,6 +46,6 @@ pub use layer::{
 };
 pub use map::{FoldReport, InsertReport, LayerReport, LayerSummary, Map, MapParams, MapSummary};
 pub use prepare::{prepare, PrepareParams, PreparedScan};
-pub use scan::Scan;
+pub use scan::{Scan, TRAVERSABILITY};
 pub use transform::Transform;
 pub use voxel::PointCloud;

@@ -107,9 +107,6 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
     if let Some(l) = &scan.labels {
         channel_len_ok("labels", l.len(), n, sequence)?;
     }
-    if let Some(t) = &scan.traversability {
-        channel_len_ok("traversability", t.len(), n, sequence)?;
-    }
     for (name, v) in &scan.fields {
         channel_len_ok(&format!("field `{name}`"), v.len(), n, sequence)?;
     }
@@ -181,7 +178,6 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
     let raw = PointCloud {
         positions: keep.par_iter().map(|&i| world[i]).collect(),
         labels: scan.labels.as_ref().map(|l| keep.par_iter().map(|&i| l[i]).collect()),
-        traversability: scan.traversability.as_ref().map(pick_f),
         fields: scan.fields.iter().map(|(k, v)| (k.clone(), pick_f(v))).collect(),
     };
     let hits = downsample(&raw, params.ds_resolution)?;

@@ -19,11 +19,14 @@ pub struct Scan {
     pub origin: [f64; 3],
     /// Semantic class id per point (class 0 is reserved for "free").
     pub labels: Option<Vec<u32>>,
-    /// Traversability measurement per point: 0 or 1, or a probability in [0, 1].
-    pub traversability: Option<Vec<f32>>,
-    /// Named scalar fields per point (friction, temperature, ...).
+    /// Named float channels per point: [`TRAVERSABILITY`], friction,
+    /// temperature, ... All are downsampled alike (mean of the finite values).
     pub fields: BTreeMap<String, Vec<f32>>,
 }
+
+/// The channel of per-point traversability measurements: 0 or 1, or a
+/// probability in [0, 1] (a network's output).
+pub const TRAVERSABILITY: &str = "traversability";
 
 impl Scan {
     /// A scan whose points are already in the map frame.
@@ -34,6 +37,19 @@ impl Scan {
     /// A scan in the sensor frame; the origin is the translation of `to_map`.
     pub fn in_sensor_frame(points: Vec<[f32; 3]>, to_map: Transform) -> Self {
         Scan { points, origin: to_map.translation(), to_map, ..Default::default() }
+    }
+
+    /// The float channel `name`, if the scan has it.
+    pub fn field(&self, name: &str) -> Option<&Vec<f32>> {
+        self.fields.get(name)
+    }
+
+    /// Sets the float channel `name`; `None` removes it.
+    pub fn set_field(&mut self, name: &str, values: Option<Vec<f32>>) {
+        match values {
+            Some(v) => self.fields.insert(name.to_string(), v),
+            None => self.fields.remove(name),
+        };
     }
 
     pub fn len(&self) -> usize {

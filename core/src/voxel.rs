@@ -16,7 +16,7 @@ const VOXEL_LIMIT: i64 = 1 << 20;
 pub struct PointCloud {
     pub positions: Vec<[f32; 3]>,
     pub labels: Option<Vec<u32>>,
-    pub traversability: Option<Vec<f32>>,
+    /// Float channels by name (see [`crate::scan::TRAVERSABILITY`]).
     pub fields: BTreeMap<String, Vec<f32>>,
 }
 
@@ -143,14 +143,12 @@ pub fn downsample(cloud: &PointCloud, leaf: f64) -> Result<PointCloud> {
         })
         .collect();
     let labels = cloud.labels.as_ref().map(|l| groups.par_iter().map(|g| majority_of(l, g)).collect());
-    let traversability =
-        cloud.traversability.as_ref().map(|t| groups.par_iter().map(|g| mean_of_valid(t, g)).collect());
     let fields = cloud
         .fields
         .iter()
         .map(|(name, v)| (name.clone(), groups.par_iter().map(|g| mean_of_valid(v, g)).collect()))
         .collect();
-    Ok(PointCloud { positions, labels, traversability, fields })
+    Ok(PointCloud { positions, labels, fields })
 }
 
 #[cfg(test)]
@@ -168,15 +166,14 @@ mod tests {
                 [0.19, 0.0, 0.0],
             ],
             labels: Some(vec![3, 2, 2, 5, 4]),
-            traversability: Some(vec![1.0, f32::NAN, 0.0, 1.0, 1.0]),
-            fields: BTreeMap::new(),
+            fields: BTreeMap::from([("friction".to_string(), vec![1.0, f32::NAN, 0.0, 1.0, 1.0])]),
         };
         let d = downsample(&cloud, 0.1).unwrap();
         assert_eq!(d.len(), 2);
         assert_eq!(d.labels.as_ref().unwrap(), &vec![2, 4]);
         let c = d.positions[0];
         assert!((c[0] - 0.03).abs() < 1e-6 && (c[1] - 0.026_666_667).abs() < 1e-6);
-        assert_eq!(d.traversability.as_ref().unwrap(), &vec![0.5, 1.0]);
+        assert_eq!(d.fields["friction"], vec![0.5, 1.0]);
     }
 
     #[test]

@@ -15,6 +15,7 @@
 //! `((u − cx)·d/fx, (v − cy)·d/fy, d)` in the camera frame, and the sensor
 //! origin is the pose's translation.
 
+use mlmap_core::TRAVERSABILITY;
 use std::path::{Path, PathBuf};
 
 use mlmap_core::{Scan, Transform};
@@ -132,7 +133,7 @@ impl ScanSource for KittiCamera {
         let points = keep.iter().map(|&(p, d)| optical_point(p % w, p / w, d, o.fx, o.fy, o.cx, o.cy)).collect();
         let mut scan = Scan::in_sensor_frame(points, pose);
         scan.labels = labels.map(|l| keep.iter().map(|&(p, _)| l[p]).collect());
-        scan.traversability = traversability.map(|t| keep.iter().map(|&(p, _)| t[p]).collect());
+        scan.set_field(TRAVERSABILITY, traversability.map(|t| keep.iter().map(|&(p, _)| t[p]).collect()));
         Ok(scan)
     }
 
@@ -184,8 +185,8 @@ mod tests {
         let scan = seq.scan(0).unwrap();
         // Pixel 1 is sky and pixel 2 too near: four points are left.
         assert_eq!(scan.labels, Some(vec![2, 4, 5, 6]));
-        assert_eq!(scan.traversability.as_ref().unwrap()[..3], [1.0, 0.0, 1.0]);
-        assert!(scan.traversability.as_ref().unwrap()[3].is_nan());
+        assert_eq!(scan.field(TRAVERSABILITY).unwrap()[..3], [1.0, 0.0, 1.0]);
+        assert!(scan.field(TRAVERSABILITY).unwrap()[3].is_nan());
         // Pixel (0, 0) at 2 m: ((0 - 1)·2/2, (0 - 0.5)·2/2, 2).
         assert_eq!(scan.points[0], [-1.0, -0.5, 2.0]);
         assert_eq!(scan.origin, [5.0, 6.0, 7.0]);

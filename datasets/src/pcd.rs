@@ -6,8 +6,7 @@
 //!
 //! Points in a PCD file are taken to be in the map frame, the sensor origin is
 //! the `VIEWPOINT` translation (its orientation is not used), a `label` field
-//! becomes [`Scan::labels`], `traversability` becomes [`Scan::traversability`],
-//! and every other field goes into [`Scan::fields`] by name (an element of a
+//! becomes [`Scan::labels`], and every other field (`traversability` among them) goes into [`Scan::fields`] by name (an element of a
 //! multi-element field as `name_<j>`, PCL's packed `rgb`/`rgba` as `r`, `g`,
 //! `b`(, `a`) in 0..=255, padding `_` not at all). NaN points are kept.
 
@@ -49,7 +48,6 @@ fn scan_from_columns(path: &Path, header: &PcdHeader, columns: Columns) -> Resul
     let mut columns = columns.into_iter();
     let (mut xs, mut ys, mut zs) = (Vec::new(), Vec::new(), Vec::new());
     let mut labels = None;
-    let mut traversability = None;
     let mut fields = BTreeMap::new();
     for field in &header.fields {
         for element in 0..field.count {
@@ -64,7 +62,6 @@ fn scan_from_columns(path: &Path, header: &PcdHeader, columns: Columns) -> Resul
                 "y" => ys = column,
                 "z" => zs = column,
                 "label" => labels = Some(to_labels(path, &column)?),
-                "traversability" => traversability = Some(to_f32(&column)),
                 _ if field.is_packed_colour() => {
                     let channels: &[(&str, u32)] = if name == "rgba" {
                         &[("r", 16), ("g", 8), ("b", 0), ("a", 24)]
@@ -85,7 +82,6 @@ fn scan_from_columns(path: &Path, header: &PcdHeader, columns: Columns) -> Resul
     let points = xs.iter().zip(&ys).zip(&zs).map(|((&x, &y), &z)| [x as f32, y as f32, z as f32]).collect();
     let mut scan = Scan::in_map_frame(points, header.origin());
     scan.labels = labels;
-    scan.traversability = traversability;
     scan.fields = fields;
     Ok(scan)
 }

@@ -18,6 +18,7 @@
 
 use std::collections::BTreeMap;
 
+use mlmap_core::TRAVERSABILITY;
 use thiserror::Error;
 
 /// `sensor_msgs/PointField` datatypes.
@@ -106,7 +107,7 @@ pub enum CloudError {
 pub struct DecodedCloud {
     pub points: Vec<[f32; 3]>,
     pub labels: Option<Vec<u32>>,
-    pub traversability: Option<Vec<f32>>,
+    /// Float channels by name, [`TRAVERSABILITY`] among them.
     pub fields: BTreeMap<String, Vec<f32>>,
 }
 
@@ -207,7 +208,7 @@ fn point_bytes<'a>(cloud: &CloudView<'a>) -> impl Iterator<Item = &'a [u8]> {
 pub fn decode(cloud: &CloudView, scalar_fields: &[String]) -> Result<DecodedCloud, CloudError> {
     let prob_names: Vec<String> =
         (0..).map(|k| format!("prob_{k}")).take_while(|n| cloud.fields.iter().any(|f| &f.name == n)).collect();
-    let mut names: Vec<&str> = vec!["x", "y", "z", "label", "traversability"];
+    let mut names: Vec<&str> = vec!["x", "y", "z", "label", TRAVERSABILITY];
     names.extend(prob_names.iter().map(String::as_str));
     names.extend(scalar_fields.iter().map(String::as_str));
     let mut r = readers(cloud, &names)?;
@@ -248,8 +249,10 @@ pub fn decode(cloud: &CloudView, scalar_fields: &[String]) -> Result<DecodedClou
         }
     }
     out.labels = labels;
-    out.traversability = travs;
     out.fields = scalars.into_iter().map(|(name, _)| name).zip(fields).collect();
+    if let Some(t) = travs {
+        out.fields.insert(TRAVERSABILITY.to_string(), t);
+    }
     Ok(out)
 }
 
@@ -385,7 +388,7 @@ mod tests {
             let d = decode(&padded(big).view(), &[]).unwrap();
             assert_eq!(d.points, vec![[1.0, 2.0, 3.0], [-4.0, 5.5, 0.25]]);
             assert_eq!(d.labels, Some(vec![7, 300]));
-            assert_eq!(d.traversability, None);
+            assert_eq!(d.fields.get(TRAVERSABILITY), None);
         }
     }
 

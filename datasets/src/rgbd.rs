@@ -22,6 +22,7 @@
 //! traversability pixels 0 and 1 are kept as 0.0 / 1.0, other values become `NaN`.
 //! The same labels are the source's ground truth ([`ScanSource::ground_truth`]).
 
+use mlmap_core::TRAVERSABILITY;
 use std::path::{Path, PathBuf};
 
 use mlmap_core::{Scan, Transform};
@@ -154,7 +155,7 @@ impl Rgbd {
             .collect();
         let mut scan = Scan::in_sensor_frame(points, frame.camera_to_world);
         scan.labels = frame.labels.map(|l| pixels.iter().map(|&p| l[p]).collect());
-        scan.traversability = frame.traversability.map(|t| pixels.iter().map(|&p| t[p]).collect());
+        scan.set_field(TRAVERSABILITY, frame.traversability.map(|t| pixels.iter().map(|&p| t[p]).collect()));
         Ok(scan)
     }
 
@@ -376,7 +377,7 @@ mod tests {
         assert_eq!(scan.points[0], [(2.0 - 1.5) * 2.0 / 2.0, -1.0, 2.0]);
         let labels = scan.labels.as_ref().unwrap();
         assert_eq!((labels[0], labels[1]), (0, 3), "255 reads as 0");
-        let trav = scan.traversability.as_ref().unwrap();
+        let trav = scan.field(TRAVERSABILITY).unwrap();
         assert!(trav[0].is_nan() && trav[1] == 0.0 && trav[2] == 1.0);
         assert_eq!(scan.to_map, Transform::from_translation([1.0, 0.0, 0.0]));
         assert_eq!(ScanSource::ground_truth(&rgbd, 1).unwrap().as_ref(), scan.labels.as_ref());

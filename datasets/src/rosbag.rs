@@ -146,14 +146,7 @@ impl ScanSource for RosBagSource {
         } else {
             Transform::from_translation_quaternion(*position, *orientation)
         };
-        Ok(Scan {
-            points: decoded.points,
-            to_map,
-            origin: *position,
-            labels: decoded.labels,
-            traversability: decoded.traversability,
-            fields: decoded.fields,
-        })
+        Ok(Scan { points: decoded.points, to_map, origin: *position, labels: decoded.labels, fields: decoded.fields })
     }
 
     fn describe(&self) -> String {

@@ -21,6 +21,7 @@
 
 pub(crate) mod npy;
 
+use mlmap_core::TRAVERSABILITY;
 use std::path::{Path, PathBuf};
 
 use mlmap_core::{Scan, Transform};
@@ -164,7 +165,7 @@ impl TartanAir {
             pixels.iter().map(|&p| optical_point(p % width, p / width, depth[p], o.fx, o.fy, o.cx, o.cy)).collect();
         let mut scan = Scan::in_sensor_frame(points, camera_to_world);
         scan.labels = labels.map(|l| pixels.iter().map(|&p| l[p]).collect());
-        scan.traversability = traversability.map(|t| pixels.iter().map(|&p| t[p]).collect());
+        scan.set_field(TRAVERSABILITY, traversability.map(|t| pixels.iter().map(|&p| t[p]).collect()));
         Ok(scan)
     }
 

@@ -1,5 +1,6 @@
 //! Back-projection of a segmented depth image into a labelled [`Scan`].
 
+use mlmap_core::TRAVERSABILITY;
 use mlmap_core::{Scan, Transform};
 
 use crate::segmenter::Segmentation;
@@ -68,6 +69,6 @@ pub fn backproject(
     }
     let mut scan = Scan::in_sensor_frame(points, pose);
     scan.labels = Some(labels);
-    scan.traversability = Some(traversability);
+    scan.set_field(TRAVERSABILITY, Some(traversability));
     Ok(scan)
 }

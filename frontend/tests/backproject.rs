@@ -2,6 +2,7 @@
 
 mod common;
 
+use mlmap_core::TRAVERSABILITY;
 use mlmap_frontend::{backproject, BackprojectError, Intrinsics, Segmentation, Segmenter};
 use mlmap_sim::{CameraFrame, NO_SURFACE};
 
@@ -42,7 +43,7 @@ fn points_lie_on_surfaces_with_their_labels() {
         assert!(scan.len() > n / 2, "frame {i}: only {} of {n} pixels have depth", scan.len());
         assert_eq!(scan.origin, frame.pose.translation());
         let labels = scan.labels.as_ref().unwrap();
-        let trav = scan.traversability.as_ref().unwrap();
+        let trav = scan.field(TRAVERSABILITY).unwrap();
         assert_eq!(labels.len(), scan.len());
         assert_eq!(trav.len(), scan.len());
 
@@ -135,7 +136,7 @@ fn model_segmentation_to_scan() {
     assert_eq!(labels.len(), scan.len());
     assert!(scan.len() > 1000);
     assert!(labels.iter().all(|&c| (c as usize) < CLASSES));
-    assert!(scan.traversability.as_ref().unwrap().iter().all(|t| (0.0..=1.0).contains(t)));
+    assert!(scan.field(TRAVERSABILITY).unwrap().iter().all(|t| (0.0..=1.0).contains(t)));
     // a trained model agrees with the truth on most pixels with depth
     let agree = (0..frame.width * frame.height)
         .filter(|&k| frame.depth[k] > 0.0 && seg.classes[k] == frame.truth_class[k])

@@ -68,13 +68,6 @@ pub fn scan_and_pose(cloud: &PointCloud2, tf: &TfListener, place: &Placement) ->
             .context("no transform for the sensor frame")?,
     };
     let origin = pose.translation();
-    let scan = Scan {
-        points: decoded.points,
-        to_map,
-        origin,
-        labels: decoded.labels,
-        traversability: decoded.traversability,
-        fields: decoded.fields,
-    };
+    let scan = Scan { points: decoded.points, to_map, origin, labels: decoded.labels, fields: decoded.fields };
     Ok((scan, pose))
 }

@@ -1,6 +1,7 @@
 //! The simulated spinning LiDAR: one ray per (beam, azimuth step), cast against
 //! the scene, with Gaussian range noise and the simulated network's labels.
 
+use mlmap_core::TRAVERSABILITY;
 use std::collections::BTreeMap;
 
 use mlmap_core::{Scan, Transform};
@@ -134,7 +135,7 @@ pub(crate) fn render(
         .collect();
     let mut scan = Scan::in_sensor_frame(points, *pose);
     scan.labels = Some(predictions.iter().map(|p| p.class).collect());
-    scan.traversability = Some(predictions.iter().map(|p| if p.traversable { 1.0 } else { 0.0 }).collect());
+    scan.set_field(TRAVERSABILITY, Some(predictions.iter().map(|p| if p.traversable { 1.0 } else { 0.0 }).collect()));
     let mut fields = BTreeMap::new();
     fields.insert("friction".to_string(), predictions.iter().map(|p| p.friction).collect());
     scan.fields = fields;

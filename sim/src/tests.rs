@@ -1,5 +1,6 @@
 //! Tests of the whole world: determinism, ground truth, sensors, network.
 
+use mlmap_core::TRAVERSABILITY;
 use std::sync::OnceLock;
 
 use super::classes::class;
@@ -31,7 +32,7 @@ fn small_world() -> &'static SyntheticWorld {
 fn bits(frame: &LidarFrame) -> Vec<u32> {
     let mut out: Vec<u32> = frame.scan.points.iter().flat_map(|p| p.map(f32::to_bits)).collect();
     out.extend(frame.scan.labels.iter().flatten());
-    out.extend(frame.scan.traversability.iter().flatten().map(|v| v.to_bits()));
+    out.extend(frame.scan.field(TRAVERSABILITY).into_iter().flatten().map(|v| v.to_bits()));
     out.extend(frame.scan.fields["friction"].iter().map(|v| v.to_bits()));
     out
 }
@@ -78,7 +79,7 @@ fn network_accuracies_are_realised_and_fusion_has_something_to_gain() {
     for i in 0..world.len() {
         let frame = world.lidar(i);
         let labels = frame.scan.labels.as_ref().expect("labels");
-        let trav = frame.scan.traversability.as_ref().expect("traversability");
+        let trav = frame.scan.field(TRAVERSABILITY).expect("traversability");
         let friction = &frame.scan.fields["friction"];
         for (k, truth) in frame.truth.iter().enumerate() {
             n += 1;
@@ -297,10 +298,10 @@ fn lidar_scan_has_the_documented_layout() {
     let frame = world.lidar(0);
     let n = frame.scan.len();
     assert_eq!(frame.scan.labels.as_ref().map(Vec::len), Some(n));
-    assert_eq!(frame.scan.traversability.as_ref().map(Vec::len), Some(n));
+    assert_eq!(frame.scan.field(TRAVERSABILITY).map(Vec::len), Some(n));
     assert_eq!(frame.scan.fields["friction"].len(), n);
     assert_eq!(frame.surface_points.len(), n);
-    assert!(frame.scan.traversability.iter().flatten().all(|&v| v == 0.0 || v == 1.0));
+    assert!(frame.scan.field(TRAVERSABILITY).into_iter().flatten().all(|&v| v == 0.0 || v == 1.0));
     assert!(frame.scan.labels.iter().flatten().all(|&c| c > 0 && c < NUM_CLASSES));
     let max_range = world.config().lidar.max_range as f32 + 0.2;
     assert!(frame.scan.points.iter().all(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() < max_range));
@@ -375,7 +376,7 @@ fn timing_and_accuracy_of_the_default_world() {
     let mut class_counts = [[0usize; 3]; NUM_CLASSES as usize];
     for f in &lidar {
         let labels = f.scan.labels.as_ref().expect("labels");
-        let tr = f.scan.traversability.as_ref().expect("traversability");
+        let tr = f.scan.field(TRAVERSABILITY).expect("traversability");
         for (k, truth) in f.truth.iter().enumerate() {
             n += 1;
             sem += (labels[k] == truth.class) as usize;

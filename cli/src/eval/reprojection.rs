@@ -6,6 +6,7 @@
 //! evaluated layer.
 
 use anyhow::{anyhow, Result};
+use mlmap_core::TRAVERSABILITY;
 use mlmap_core::{Map, Scan};
 use mlmap_sim::{CameraFrame, NO_SURFACE};
 use rayon::prelude::*;
@@ -97,7 +98,7 @@ pub fn eval_reprojection(map: &Map, names: &[&str], frames: &[CameraFrame]) -> R
     Ok(judge.table(tallies, names))
 }
 
-/// The same rule on LiDAR points: the network's call is `scan.traversability`
+/// The same rule on LiDAR points: the network's call is the scan's `traversability` channel
 /// (> 0.5), the truth `truth[i]` (`None`: unlabelled, skipped).
 pub fn eval_traversability_points(
     map: &Map,
@@ -110,7 +111,7 @@ pub fn eval_traversability_points(
     let mut total = vec![BinaryIou::default(); k];
     for i in 0..n {
         let (scan, truth) = frame(i)?;
-        let seg = scan.traversability.as_ref().ok_or_else(|| anyhow!("scan {i} has no traversability channel"))?;
+        let seg = scan.field(TRAVERSABILITY).ok_or_else(|| anyhow!("scan {i} has no traversability channel"))?;
         let points = scan.map_points();
         let t = (0..points.len())
             .into_par_iter()

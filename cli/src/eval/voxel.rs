@@ -2,6 +2,7 @@
 //! traversability, majority per cell), posterior variance, and the error of a
 //! Gaussian layer against the true field.
 
+use mlmap_core::TRAVERSABILITY;
 use std::collections::HashMap;
 
 use anyhow::{anyhow, Result};
@@ -47,7 +48,7 @@ pub fn last_network_call<'a>(scans: impl IntoIterator<Item = &'a Scan>, map: &Ma
     let geo = map.geometry();
     let mut calls = HashMap::new();
     for scan in scans {
-        let Some(t) = &scan.traversability else { continue };
+        let Some(t) = scan.field(TRAVERSABILITY) else { continue };
         for (p, &v) in scan.map_points().iter().zip(t) {
             if let (Ok(c), true) = (geo.cell_of_f32(*p), v.is_finite()) {
                 calls.insert(c, v > 0.5);

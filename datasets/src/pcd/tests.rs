@@ -1,6 +1,7 @@
 //! PCD reader tests: the shared LA3DM scans, round trips through the writer,
 //! hand-made files of every encoding, and malformed files.
 
+use mlmap_core::TRAVERSABILITY;
 use std::path::{Path, PathBuf};
 
 use super::*;
@@ -29,7 +30,7 @@ fn assert_same_scan(a: &Scan, b: &Scan) {
     assert!(same_f32(&flat(a), &flat(b)), "points differ");
     assert_eq!(a.origin, b.origin);
     assert_eq!(a.labels, b.labels);
-    match (&a.traversability, &b.traversability) {
+    match (a.field(TRAVERSABILITY), b.field(TRAVERSABILITY)) {
         (Some(x), Some(y)) => assert!(same_f32(x, y), "traversability differs"),
         (x, y) => assert_eq!(x.is_some(), y.is_some()),
     }
@@ -43,7 +44,7 @@ fn sample_scan() -> Scan {
     let points = vec![[1.0, -2.5, 3.25], [f32::NAN, f32::NAN, f32::NAN], [1e-7, 123456.79, -0.1], [0.0, 0.0, 0.0]];
     let mut scan = Scan::in_map_frame(points, [0.999984, 1.00002, 0.0997671]);
     scan.labels = Some(vec![3, 0, 4_000_000_000, 1]);
-    scan.traversability = Some(vec![0.0, 1.0, 0.25, f32::NAN]);
+    scan.set_field(TRAVERSABILITY, Some(vec![0.0, 1.0, 0.25, f32::NAN]));
     scan.fields.insert("intensity".into(), vec![0.5, 10.0, -1.0, 7.0]);
     scan.fields.insert("friction".into(), vec![0.1, 0.2, 0.3, 0.4]);
     scan
@@ -210,7 +211,7 @@ fn ascii_traversability_rgb_padding_and_multi_element_fields() {
                 1 2 3 0.75 16744512 0 0.1 0.2 0.3\n";
     let dir = tempfile::tempdir().expect("temp dir");
     let scan = read_pcd(write_file(&dir, "rich.pcd", text.as_bytes())).expect("reads");
-    assert_eq!(scan.traversability, Some(vec![0.75]));
+    assert_eq!(scan.field(TRAVERSABILITY), Some(&vec![0.75]));
     assert_eq!((scan.fields["r"][0], scan.fields["g"][0], scan.fields["b"][0]), (255.0, 128.0, 64.0));
     assert_eq!(scan.fields["normal_2"], vec![0.3]);
     assert!(!scan.fields.contains_key("_") && !scan.fields.contains_key("rgb"));

@@ -20,7 +20,7 @@ pub fn write_pcd(path: impl AsRef<Path>, scan: &Scan, encoding: PcdEncoding) -> 
 }
 
 /// The names the reader gives a meaning of their own; a named field may not use them.
-const RESERVED_NAMES: [&str; 6] = ["x", "y", "z", "label", "traversability", "_"];
+const RESERVED_NAMES: [&str; 5] = ["x", "y", "z", "label", "_"];
 
 enum Values<'a> {
     Float(Cow<'a, [f32]>),
@@ -74,9 +74,6 @@ fn columns(scan: &Scan) -> Result<Vec<Column<'_>>, String> {
     ];
     if let Some(labels) = &scan.labels {
         columns.push(Column { name: "label", values: Values::Unsigned(labels) });
-    }
-    if let Some(traversability) = &scan.traversability {
-        columns.push(Column { name: "traversability", values: Values::Float(Cow::Borrowed(traversability)) });
     }
     for (name, values) in &scan.fields {
         let printable = !name.is_empty() && !name.chars().any(|c| c.is_whitespace() || c.is_control());

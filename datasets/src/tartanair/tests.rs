@@ -1,3 +1,4 @@
+use mlmap_core::TRAVERSABILITY;
 use std::collections::HashMap;
 
 use super::npy::npy_bytes;
@@ -145,7 +146,7 @@ fn tartanair_channels_come_from_label_folders() {
     assert!(t[2].is_nan());
     let scan = data.scan(0).unwrap();
     assert_eq!(scan.labels.as_ref().unwrap().len(), scan.len());
-    assert_eq!(scan.traversability.as_ref().unwrap().len(), scan.len());
+    assert_eq!(scan.field(TRAVERSABILITY).unwrap().len(), scan.len());
     // Frame 1 has no label file: an error naming the expected file.
     std::fs::copy(src.join("depth_left/000001_left_depth.npy"), dir.join("depth_left/000001_left_depth.npy")).unwrap();
     let err = data.scan(1).unwrap_err();

@@ -14,6 +14,7 @@
 use anyhow::anyhow;
 use mlmap::config::RawConfig;
 use mlmap_core::Scan;
+use mlmap_core::TRAVERSABILITY;
 use mlmap_nodes::ingest::Placement;
 use mlmap_nodes::msg::sensor_msgs::PointCloud;
 use mlmap_nodes::server::MapServer;
@@ -87,7 +88,7 @@ fn main() {
             rosrust::subscribe("/labeled_pointcloud_traversability", 10, move |cloud: PointCloud| {
                 match scan_of(&cloud, &tf, &place) {
                     Ok((mut scan, values)) => {
-                        scan.traversability = Some(values);
+                        scan.set_field(TRAVERSABILITY, Some(values));
                         traversability.insert(&scan, &describe(&cloud));
                     }
                     Err(e) => {

@@ -8,6 +8,7 @@
 //! `map → sensor` whose translation is the sensor origin (the node's
 //! `sensor_frame`), stamped like the cloud.
 
+use mlmap_core::TRAVERSABILITY;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -80,7 +81,7 @@ fn run(args: Args) -> Result<()> {
         if let Some(l) = &labels {
             channels.push(("label", l));
         }
-        if let Some(t) = &scan.traversability {
+        if let Some(t) = scan.field(TRAVERSABILITY) {
             channels.push(("traversability", t));
         }
         for (name, v) in &scan.fields {

@@ -2,6 +2,7 @@
 
 use mlmap_core::{
     CellKind, CellState, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result, UpdateContext,
+    TRAVERSABILITY,
 };
 
 use crate::params::{Source, TraversabilityParams};
@@ -48,7 +49,7 @@ impl Layer for TraversabilityLayer {
 
     fn check(&self, scan: &PreparedScan, _compat: Compat) -> Result<()> {
         let wants_network = self.params.sources.iter().any(|s| matches!(s, Source::Network));
-        if let (true, Some(t)) = (wants_network, &scan.hits.traversability) {
+        if let (true, Some(t)) = (wants_network, scan.hits.fields.get(TRAVERSABILITY)) {
             if let Some(v) = t.iter().find(|v| v.is_finite() && !(0.0..=1.0).contains(*v)) {
                 return Err(MapError::BadScan {
                     scan: scan.sequence,

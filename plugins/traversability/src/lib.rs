@@ -24,6 +24,7 @@
 // `!(x > 0.0)`-style checks are deliberate: they also reject NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 mod layer;
+pub mod normal;
 mod params;
 mod pseudo;
 mod update;

@@ -8,11 +8,11 @@
 //! then the network labels (majority per voxel, no range limit, no free
 //! samples), a second Beta update.
 
-use mlmap_core::normal::probability_in_interval;
+use crate::normal::probability_in_interval;
 use mlmap_core::par::flat_map_ranges;
 use mlmap_core::rng::stream_id;
 use mlmap_core::voxel::{downsample, PointCloud};
-use mlmap_core::{CellState, Compat, Folds, LayerView, Posterior, Result, Support, UpdateContext};
+use mlmap_core::{CellState, Compat, Folds, LayerView, Posterior, Result, Support, UpdateContext, TRAVERSABILITY};
 use rayon::prelude::*;
 
 use crate::params::{Coupling, Source};
@@ -57,7 +57,7 @@ fn fold_measurements(folds: &mut Folds, support: Support, positions: Vec<[f32; 3
 
 pub fn fold_exact(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &[Source]) -> Result<()> {
     let scan = ctx.scan;
-    let network = scan.hits.traversability.as_deref();
+    let network = scan.hits.fields.get(TRAVERSABILITY).map(Vec::as_slice);
     let hits: Vec<usize> = scan.in_range_hits().collect();
     let mut views = ctx.inputs.iter();
     let readers: Vec<Option<&LayerView>> =
@@ -110,7 +110,7 @@ pub fn fold_la3dm(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &
     for (s, source) in sources.iter().enumerate() {
         match source {
             Source::Network => {
-                let Some(t) = scan.hits.traversability.as_deref() else { continue };
+                let Some(t) = scan.hits.fields.get(TRAVERSABILITY).map(Vec::as_slice) else { continue };
                 let (positions, y): (Vec<[f32; 3]>, Vec<f32>) = scan
                     .hits
                     .positions
@@ -146,9 +146,14 @@ pub fn fold_la3dm(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &
                     })
                     .collect();
                 let (positions, labels): (Vec<[f32; 3]>, Vec<f32>) = drawn.into_iter().flatten().unzip();
-                let cloud = PointCloud { positions, traversability: Some(labels), ..Default::default() };
-                let down = downsample(&cloud, ctx.prepare.ds_resolution)?;
-                let y: Vec<f32> = down.traversability.unwrap_or_default().into_iter().map(binarize).collect();
+                let cloud = PointCloud {
+                    positions,
+                    fields: [(TRAVERSABILITY.to_string(), labels)].into(),
+                    ..Default::default()
+                };
+                let mut down = downsample(&cloud, ctx.prepare.ds_resolution)?;
+                let y: Vec<f32> =
+                    down.fields.remove(TRAVERSABILITY).unwrap_or_default().into_iter().map(binarize).collect();
                 let n = vec![1.0; y.len()];
                 fold_measurements(folds, Support::La3dm, down.positions, &y, &n);
             }
