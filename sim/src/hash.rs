@@ -26,13 +26,7 @@ pub(crate) enum Stream {
     Texture = 15,
 }
 
-/// The splitmix64 finaliser: a bijective 64-bit mixer with good avalanche.
-#[inline]
-pub(crate) fn mix(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+pub(crate) use mlmap_core::rng::{mix, unit};
 
 /// A key for (seed, stream, index): fold further indices in with [`combine`].
 #[inline]
@@ -43,12 +37,6 @@ pub(crate) fn key(seed: u64, stream: Stream, index: u64) -> u64 {
 #[inline]
 pub(crate) fn combine(key: u64, value: u64) -> u64 {
     mix(key ^ value.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(0x632B_E59B_D9B4_E019))
-}
-
-/// Uniform in `[0, 1)` with 53 random bits.
-#[inline]
-pub(crate) fn unit(h: u64) -> f64 {
-    (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
 /// Uniform in `[-1, 1)`.
