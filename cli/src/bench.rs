@@ -7,8 +7,10 @@ use mlmap_core::{prepare, Map};
 use mlmap_datasets::ScanSource;
 use serde::Serialize;
 
-#[derive(Clone, Debug, Serialize)]
+/// Summary of per-scan times in milliseconds (all 0 for no scans).
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct Timing {
+    pub mean: f64,
     pub median: f64,
     pub min: f64,
     pub max: f64,
@@ -45,16 +47,14 @@ pub fn peak_rss_mb() -> f64 {
 }
 
 pub fn timing(ms: &[f64]) -> Timing {
+    if ms.is_empty() {
+        return Timing::default();
+    }
     let mut v = ms.to_vec();
     v.sort_by(f64::total_cmp);
-    let median = if v.is_empty() {
-        0.0
-    } else if v.len() % 2 == 1 {
-        v[v.len() / 2]
-    } else {
-        (v[v.len() / 2 - 1] + v[v.len() / 2]) / 2.0
-    };
-    Timing { median, min: v.first().copied().unwrap_or(0.0), max: v.last().copied().unwrap_or(0.0) }
+    let n = v.len();
+    let median = if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 };
+    Timing { mean: v.iter().sum::<f64>() / n as f64, median, min: v[0], max: v[n - 1] }
 }
 
 /// Maps every scan, reading each just before its insertion (one scan in memory at a time).
@@ -105,5 +105,8 @@ mod tests {
     fn median_of_even_and_odd_counts() {
         assert_eq!(super::timing(&[3.0, 1.0, 2.0]).median, 2.0);
         assert_eq!(super::timing(&[4.0, 1.0, 2.0, 3.0]).median, 2.5);
+        let t = super::timing(&[4.0, 1.0, 2.0, 3.0]);
+        assert_eq!((t.mean, t.min, t.max), (2.5, 1.0, 4.0));
+        assert_eq!(super::timing(&[]).max, 0.0);
     }
 }

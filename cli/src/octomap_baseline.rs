@@ -15,6 +15,7 @@ use mlmap_datasets::ScanSource;
 use octomap_bridge::{OcTree, SensorModel};
 use serde::Serialize;
 
+use crate::bench::{timing, Timing};
 use mlmap::config::RawConfig;
 
 /// Settings of one baseline run.
@@ -36,28 +37,6 @@ impl BaselineOptions {
             max_range: (max_range > 0.0).then_some(max_range),
             sensor_model: SensorModel::default(),
         }
-    }
-}
-
-/// Per-scan times in milliseconds.
-#[derive(Clone, Debug, Default, Serialize)]
-pub struct Timing {
-    pub mean: f64,
-    pub median: f64,
-    pub min: f64,
-    pub max: f64,
-}
-
-impl Timing {
-    fn of(ms: &[f64]) -> Self {
-        if ms.is_empty() {
-            return Timing::default();
-        }
-        let mut s = ms.to_vec();
-        s.sort_by(f64::total_cmp);
-        let n = s.len();
-        let median = if n % 2 == 1 { s[n / 2] } else { (s[n / 2 - 1] + s[n / 2]) / 2.0 };
-        Timing { mean: s.iter().sum::<f64>() / n as f64, median, min: s[0], max: s[n - 1] }
     }
 }
 
@@ -111,7 +90,7 @@ pub fn map_scans(
         clamping_thres_min: model.clamping_thres_min,
         clamping_thres_max: model.clamping_thres_max,
         occupancy_thres: model.occupancy_thres,
-        per_scan_ms: Timing::of(&scan_ms),
+        per_scan_ms: timing(&scan_ms),
         scan_ms,
         leaves: tree.num_leaves(),
         memory_bytes: tree.memory_usage(),
