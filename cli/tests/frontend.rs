@@ -59,6 +59,14 @@ fn demo_frames(dir: &Path) -> PathBuf {
     dir.join("frames")
 }
 
+/// `mlmap segment` with the shipped model on `images`, into `out`.
+fn segment(images: &Path, out: &Path, extra: &[&str]) -> Output {
+    let model = model();
+    let mut args = vec!["segment", "--model", s(&model), "--images", s(images), "--out", s(out)];
+    args.extend_from_slice(extra);
+    mlmap(&args)
+}
+
 #[test]
 fn segment_writes_label_images_equal_to_the_segmenter() {
     if !runtime_available("segment_writes_label_images_equal_to_the_segmenter") {
@@ -76,18 +84,7 @@ fn segment_writes_label_images_equal_to_the_segmenter() {
         inputs.push(path);
     }
     std::fs::write(images.path().join("notes.txt"), "not an image").unwrap();
-    let o = mlmap(&[
-        "segment",
-        "--model",
-        s(&model()),
-        "--images",
-        s(images.path()),
-        "--out",
-        s(out.path()),
-        "--threads",
-        "1",
-        "--json",
-    ]);
+    let o = segment(images.path(), out.path(), &["--threads", "1", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON summary");
     assert_eq!(v["images"], 3);
@@ -120,17 +117,7 @@ fn segment_writes_label_images_equal_to_the_segmenter() {
 
     // Batched runs give the same labels (up to rounding ties of batched kernels).
     let batched = tempfile::tempdir().unwrap();
-    let o = mlmap(&[
-        "segment",
-        "--model",
-        s(&model()),
-        "--images",
-        s(images.path()),
-        "--out",
-        s(batched.path()),
-        "--batch",
-        "2",
-    ]);
+    let o = segment(images.path(), batched.path(), &["--batch", "2"]);
     assert!(o.status.success(), "{}", stderr(&o));
     for stem in ["a_frame", "b_frame", "c_frame"] {
         let read = |dir: &Path| image::open(dir.join(format!("{stem}_semantic.png"))).unwrap().to_luma8().into_raw();

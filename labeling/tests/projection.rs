@@ -36,6 +36,12 @@ fn flat_map(unknown_patch: bool) -> mlmap_labeling::TraversabilityMap {
     compute_traversability(&layer, &TraversabilityParams::default()).unwrap()
 }
 
+/// The labels of a depth image taken by the downward camera 2 m above the map.
+fn from_two_metres(map: &mlmap_labeling::TraversabilityMap, depth: &[f32], options: &ProjectionOptions) -> Vec<u8> {
+    project_traversability(map, &DepthImage::new(W, H, depth).unwrap(), &INTRINSICS, &downward_camera(2.0), options)
+        .unwrap()
+}
+
 #[test]
 fn flat_ground_gives_ones_where_depth_is_valid_and_255_where_it_is_zero() {
     let map = flat_map(false);
@@ -44,27 +50,14 @@ fn flat_ground_gives_ones_where_depth_is_valid_and_255_where_it_is_zero() {
     for &i in &invalid {
         depth[i] = 0.0;
     }
-    let labels = project_traversability(
-        &map,
-        &DepthImage::new(W, H, &depth).unwrap(),
-        &INTRINSICS,
-        &downward_camera(2.0),
-        &ProjectionOptions::default(),
-    )
-    .unwrap();
+    let labels = from_two_metres(&map, &depth, &ProjectionOptions::default());
     for (i, &label) in labels.iter().enumerate() {
         let want = if invalid.contains(&i) { UNKNOWN } else { 1 };
         assert_eq!(label, want, "pixel {i}");
     }
     // The original's convention writes 0 for the invalid pixels instead.
-    let legacy = project_traversability(
-        &map,
-        &DepthImage::new(W, H, &depth).unwrap(),
-        &INTRINSICS,
-        &downward_camera(2.0),
-        &ProjectionOptions { unknown_as_untraversable: true, ..Default::default() },
-    )
-    .unwrap();
+    let legacy =
+        from_two_metres(&map, &depth, &ProjectionOptions { unknown_as_untraversable: true, ..Default::default() });
     assert!(invalid.iter().all(|&i| legacy[i] == 0));
 }
 
@@ -72,14 +65,7 @@ fn flat_ground_gives_ones_where_depth_is_valid_and_255_where_it_is_zero() {
 fn pixels_over_unknown_cells_are_unknown_and_land_where_the_pinhole_says() {
     let map = flat_map(true);
     let depth = vec![2.0f32; W * H];
-    let labels = project_traversability(
-        &map,
-        &DepthImage::new(W, H, &depth).unwrap(),
-        &INTRINSICS,
-        &downward_camera(2.0),
-        &ProjectionOptions::default(),
-    )
-    .unwrap();
+    let labels = from_two_metres(&map, &depth, &ProjectionOptions::default());
     for v in 0..H {
         for u in 0..W {
             // x = (u − cx)/fx · d, map y = −(v − cy)/fy · d.
@@ -124,14 +110,7 @@ fn untraversable_cells_project_to_zero_and_semantics_filter_false_positives() {
     let layer = heights(g, |x, _| if x >= 1.0 { 1.0 } else { 0.0 });
     let map = compute_traversability(&layer, &TraversabilityParams::default()).unwrap();
     let depth = vec![2.0f32; W * H];
-    let labels = project_traversability(
-        &map,
-        &DepthImage::new(W, H, &depth).unwrap(),
-        &INTRINSICS,
-        &downward_camera(2.0),
-        &ProjectionOptions::default(),
-    )
-    .unwrap();
+    let labels = from_two_metres(&map, &depth, &ProjectionOptions::default());
     // u = 31 → x = 1.075 (first raised cell, next to the edge) → 0; u = 10 → x = −1.025 → 1.
     assert_eq!(labels[15 * W + 31], 0);
     assert_eq!(labels[15 * W + 10], 1);

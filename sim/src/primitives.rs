@@ -11,6 +11,17 @@ pub(crate) enum Face {
     Bottom,
 }
 
+impl Face {
+    /// Top or bottom where the vertical excess wins (by the upper half), else side.
+    fn of(vertical: bool, upper: bool) -> Face {
+        match (vertical, upper) {
+            (true, true) => Face::Top,
+            (true, false) => Face::Bottom,
+            (false, _) => Face::Side,
+        }
+    }
+}
+
 /// A ray hit on a solid: distance along the ray, outward unit normal, face.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct SolidHit {
@@ -139,15 +150,7 @@ impl OrientedBox {
     fn face_at(&self, p: [f64; 3]) -> Face {
         let q = self.to_local(p);
         let e = [q[0].abs() - self.half[0], q[1].abs() - self.half[1], q[2].abs() - self.half[2]];
-        if e[2] >= e[0] && e[2] >= e[1] {
-            if q[2] > 0.0 {
-                Face::Top
-            } else {
-                Face::Bottom
-            }
-        } else {
-            Face::Side
-        }
+        Face::of(e[2] >= e[0] && e[2] >= e[1], q[2] > 0.0)
     }
 
     fn sample_surface(&self, spacing: f64, out: &mut Vec<([f64; 3], Face)>) {
@@ -238,15 +241,7 @@ impl Cylinder {
 
     fn face_at(&self, p: [f64; 3]) -> Face {
         let (r, v) = self.radial_and_vertical_excess(p);
-        if v >= r {
-            if p[2] > 0.5 * (self.z0 + self.z1) {
-                Face::Top
-            } else {
-                Face::Bottom
-            }
-        } else {
-            Face::Side
-        }
+        Face::of(v >= r, p[2] > 0.5 * (self.z0 + self.z1))
     }
 
     fn sample_surface(&self, spacing: f64, out: &mut Vec<([f64; 3], Face)>) {

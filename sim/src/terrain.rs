@@ -133,10 +133,11 @@ impl Terrain {
 pub(crate) const SLOPE_BASELINE: f64 = 0.1;
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn flat_with_hill() -> Terrain {
+    /// A road with verges, a park and the hill; no relief noise, no bumps.
+    pub(crate) fn flat_with_hill() -> Terrain {
         Terrain {
             road_half_width: 3.5,
             verge_height: 0.12,

@@ -154,31 +154,14 @@ fn refine(gap: &impl Fn(f64) -> f64, mut a: f64, mut ga: f64, mut b: f64, mut gb
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::terrain::{Bump, Hill};
+    use crate::terrain::Bump;
 
     fn terrain() -> Terrain {
         Terrain {
-            road_half_width: 3.5,
-            verge_height: 0.12,
-            verge_rise: 1.0,
-            relief_start: 6.0,
-            relief_full: 7.5,
             relief_key: 9,
-            relief_scale: 1.5,
             relief_amplitude: 0.04,
-            park_start: 6.0,
-            park_full: 9.0,
-            hill: Hill {
-                plateau_start_x: 0.0,
-                plateau_length: 4.0,
-                gentle_run: 12.0,
-                steep_run: 2.5,
-                center_y: 20.0,
-                half_width: 2.0,
-                lateral_run: 7.0,
-                height: 2.0,
-            },
             bumps: vec![Bump { x: -5.0, y: 12.0, radius: 2.0, amplitude: 0.3 }],
+            ..crate::terrain::tests::flat_with_hill()
         }
     }
 
