@@ -18,7 +18,6 @@ use std::sync::Mutex;
 
 use crate::error::Result;
 use mlmap_core::Scan;
-use mlmap_datasets::rgbd::valid_pixels;
 use mlmap_datasets::{CameraSource, DatasetError, RgbdFrame, ScanSource};
 use mlmap_frontend::{backproject, Intrinsics, Segmentation, Segmenter};
 
@@ -47,7 +46,7 @@ impl SegmentedSource {
     }
 }
 
-/// The labelled scan of a segmented frame: the pixels of [`valid_pixels`].
+/// The labelled scan of a segmented frame: the pixels of [`RgbdFrame::valid_pixels`].
 pub fn labelled_scan(
     frame: &RgbdFrame,
     segmentation: &Segmentation,
@@ -74,7 +73,7 @@ impl ScanSource for SegmentedSource {
     fn ground_truth(&self, i: usize) -> Result<Option<Vec<u32>>, DatasetError> {
         let frame = self.inner.frame(i)?;
         let Some(labels) = &frame.labels else { return Ok(None) };
-        let pixels = valid_pixels(&frame, self.inner.max_depth(), self.inner.stride());
+        let pixels = frame.valid_pixels(self.inner.max_depth(), self.inner.stride());
         Ok(Some(pixels.iter().map(|&p| labels[p]).collect()))
     }
 

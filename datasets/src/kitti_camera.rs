@@ -21,9 +21,9 @@ use std::path::{Path, PathBuf};
 use mlmap_core::{Scan, Transform};
 
 use crate::error::DatasetError;
+use crate::frame::{decode_png, optical_point, read_labels, read_traversability};
 use crate::rgbd::read_poses;
-use crate::source::{optical_point, ScanSource};
-use crate::tartanair::{decode_png, read_labels, read_traversability};
+use crate::source::ScanSource;
 
 /// The trajectory file of a KITTI camera sequence.
 pub const TRAJECTORY_FILE: &str = "CameraTrajectory.txt";

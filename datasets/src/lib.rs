@@ -48,6 +48,7 @@
 //! ```
 
 pub mod error;
+pub mod frame;
 pub mod kitti;
 pub mod kitti_camera;
 pub mod labels;
@@ -63,10 +64,11 @@ pub mod tartanair;
 mod test_data;
 
 pub use error::DatasetError;
+pub use frame::RgbdFrame;
 pub use kitti::{SemanticKitti, SemanticKittiOptions};
 pub use labels::{LabelClass, LabelSet};
 pub use pcd::{parse_pcd, read_pcd, read_pcd_header, write_pcd, PcdEncoding, PcdField, PcdHeader, ScalarKind};
 pub use pcd_sequence::PcdSequence;
 pub use rgbd::{Rgbd, RgbdOptions};
-pub use source::{CameraSource, RgbdFrame, ScanSource};
-pub use tartanair::{TartanAir, TartanAirOptions, TartanFrame};
+pub use source::{CameraSource, ScanSource};
+pub use tartanair::{TartanAir, TartanAirOptions};

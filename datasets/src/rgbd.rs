@@ -22,15 +22,14 @@
 //! traversability pixels 0 and 1 are kept as 0.0 / 1.0, other values become `NaN`.
 //! The same labels are the source's ground truth ([`ScanSource::ground_truth`]).
 
-use mlmap_core::TRAVERSABILITY;
 use std::path::{Path, PathBuf};
 
 use mlmap_core::{Scan, Transform};
 
 use crate::error::{parse_exact_numbers, read_text, DatasetError};
-use crate::source::{optical_point, CameraSource, RgbdFrame, ScanSource};
-use crate::tartanair::npy::{npy_bytes, read_npy_f32};
-use crate::tartanair::{check_size, decode_png, read_labels, read_traversability};
+use crate::frame::{channel_file, check_camera, describe_folder, read_frame, FrameFiles, RgbdFrame};
+use crate::source::{CameraSource, ScanSource};
+use crate::tartanair::npy::npy_bytes;
 
 /// The pose file of an RGB-D folder.
 pub const POSES_FILE: &str = "poses.txt";
@@ -66,13 +65,7 @@ impl Rgbd {
     /// Opens `dir`; checks the intrinsics, the pose file and the `rgb/` and `depth/` folders.
     pub fn open(dir: impl AsRef<Path>, options: RgbdOptions) -> Result<Self, DatasetError> {
         let dir = dir.as_ref().to_path_buf();
-        if options.stride == 0 {
-            return Err(DatasetError::invalid(&dir, "RGB-D stride must be at least 1"));
-        }
-        let intrinsics = [options.fx, options.fy, options.cx, options.cy];
-        if !intrinsics.iter().all(|v| v.is_finite()) || options.fx <= 0.0 || options.fy <= 0.0 {
-            return Err(DatasetError::invalid(&dir, format!("bad RGB-D intrinsics {intrinsics:?}")));
-        }
+        check_camera(&dir, "RGB-D", [options.fx, options.fy, options.cx, options.cy], options.stride)?;
         for sub in ["rgb", "depth"] {
             if !dir.join(sub).is_dir() {
                 return Err(DatasetError::invalid(&dir.join(sub), "RGB-D folder is missing"));
@@ -114,74 +107,23 @@ impl Rgbd {
     /// Frame `i`: RGB, depth, pose and the configured label channels.
     pub fn frame(&self, i: usize) -> Result<RgbdFrame, DatasetError> {
         let camera_to_world = self.check_index(i)?;
-        let (width, height, depth) = self.depth(i)?;
-        let image_path = self.image_path(i);
-        let image = decode_png(&image_path)?.to_rgb8();
-        check_size(&image_path, (image.width() as usize, image.height() as usize), (width, height))?;
-        let labels = match self.channel_file(&self.options.semantic_folder, i)? {
-            Some(path) => Some(read_labels(&path, width, height)?.into_iter().map(unlabel).collect()),
-            None => None,
-        };
-        let traversability = match self.channel_file(&self.options.traversability_folder, i)? {
-            Some(path) => Some(read_traversability(&path, width, height)?),
-            None => None,
-        };
         let o = &self.options;
-        Ok(RgbdFrame {
-            width,
-            height,
-            rgb: image.into_raw(),
-            depth,
-            fx: o.fx,
-            fy: o.fy,
-            cx: o.cx,
-            cy: o.cy,
-            camera_to_world,
-            labels,
-            traversability,
-            image_path,
-        })
+        let names = ["png", "npy"].map(|e| format!("{i:06}.{e}"));
+        let files = FrameFiles {
+            image: self.image_path(i),
+            depth: self.depth_path(i),
+            labels: channel_file(&self.dir, &o.semantic_folder, i, &names)?,
+            traversability: channel_file(&self.dir, &o.traversability_folder, i, &names)?,
+        };
+        let mut frame = read_frame(files, [o.fx, o.fy, o.cx, o.cy], camera_to_world, true)?;
+        frame.labels = frame.labels.map(|l| l.into_iter().map(unlabel).collect());
+        Ok(frame)
     }
 
     /// Scan `i`: the pixels with depth in `(0, max_depth]` (every `stride`-th row and
     /// column) in the optical frame, with the configured label channels.
     pub fn scan(&self, i: usize) -> Result<Scan, DatasetError> {
-        let frame = self.frame(i)?;
-        let pixels = valid_pixels(&frame, self.options.max_depth, self.options.stride);
-        let o = &self.options;
-        let points = pixels
-            .iter()
-            .map(|&p| optical_point(p % frame.width, p / frame.width, frame.depth[p], o.fx, o.fy, o.cx, o.cy))
-            .collect();
-        let mut scan = Scan::in_sensor_frame(points, frame.camera_to_world);
-        scan.labels = frame.labels.map(|l| pixels.iter().map(|&p| l[p]).collect());
-        scan.set_field(TRAVERSABILITY, frame.traversability.map(|t| pixels.iter().map(|&p| t[p]).collect()));
-        Ok(scan)
-    }
-
-    /// Width, height and depth (0 where invalid) of frame `i`.
-    fn depth(&self, i: usize) -> Result<(usize, usize, Vec<f32>), DatasetError> {
-        let array = read_npy_f32(&self.depth_path(i))?;
-        let depth = array.data.into_iter().map(|d| if d.is_finite() && d > 0.0 { d } else { 0.0 }).collect();
-        Ok((array.width, array.height, depth))
-    }
-
-    /// `folder/NNNNNN.png` (or `.npy`); `None` when no folder is configured or it does
-    /// not exist, an error when the folder exists without a file for the frame.
-    fn channel_file(&self, folder: &Option<String>, i: usize) -> Result<Option<PathBuf>, DatasetError> {
-        let Some(folder) = folder else { return Ok(None) };
-        let folder = self.dir.join(folder);
-        if !folder.is_dir() {
-            return Ok(None);
-        }
-        let names = ["png", "npy"].map(|e| format!("{i:06}.{e}"));
-        match names.iter().map(|n| folder.join(n)).find(|p| p.is_file()) {
-            Some(path) => Ok(Some(path)),
-            None => Err(DatasetError::invalid(
-                &folder.join(&names[0]),
-                format!("no label file for frame {i} (tried {})", names.join(", ")),
-            )),
-        }
+        Ok(self.frame(i)?.scan(self.options.max_depth, self.options.stride))
     }
 
     fn check_index(&self, i: usize) -> Result<Transform, DatasetError> {
@@ -190,11 +132,7 @@ impl Rgbd {
 
     /// One line for logs.
     pub fn describe(&self) -> String {
-        let folder = |f: &Option<String>| match f {
-            None => "none".to_string(),
-            Some(f) if self.dir.join(f).is_dir() => format!("{f}/"),
-            Some(f) => format!("{f}/ (absent)"),
-        };
+        let folder = |f: &Option<String>| describe_folder(&self.dir, f);
         let o = &self.options;
         format!(
             "RGB-D {}: {} frames, fx {} fy {} cx {} cy {}, max depth {} m, stride {}, semantics {}, traversability {}",
@@ -219,28 +157,6 @@ fn unlabel(l: u32) -> u32 {
     } else {
         l
     }
-}
-
-/// Indices `v · width + u` of the pixels a scan keeps: every `stride`-th row and
-/// column, depth in `(0, max_depth]`, in row-major order: the order of the
-/// scan's points, and of `mlmap-frontend`'s back-projection of the same depth
-/// image with the deeper pixels zeroed.
-pub fn valid_pixels(frame: &RgbdFrame, max_depth: f32, stride: usize) -> Vec<usize> {
-    valid_depth_pixels(&frame.depth, frame.width, frame.height, max_depth, stride)
-}
-
-/// [`valid_pixels`] of a bare `width × height` depth image.
-pub fn valid_depth_pixels(depth: &[f32], width: usize, height: usize, max_depth: f32, stride: usize) -> Vec<usize> {
-    let mut pixels = Vec::new();
-    for v in (0..height).step_by(stride.max(1)) {
-        for u in (0..width).step_by(stride.max(1)) {
-            let d = depth[v * width + u];
-            if d > 0.0 && d <= max_depth {
-                pixels.push(v * width + u);
-            }
-        }
-    }
-    pixels
 }
 
 impl ScanSource for Rgbd {
@@ -321,6 +237,7 @@ pub fn write_depth(path: &Path, width: usize, height: usize, depth: &[f32]) -> R
 #[cfg(test)]
 mod tests {
     use super::*;
+    use mlmap_core::TRAVERSABILITY;
 
     fn options() -> RgbdOptions {
         RgbdOptions {
@@ -382,8 +299,8 @@ mod tests {
         assert_eq!(scan.to_map, Transform::from_translation([1.0, 0.0, 0.0]));
         assert_eq!(ScanSource::ground_truth(&rgbd, 1).unwrap().as_ref(), scan.labels.as_ref());
         let frame = rgbd.frame(0).unwrap();
-        assert_eq!(valid_pixels(&frame, 10.0, 1).len(), 10);
-        assert_eq!(valid_pixels(&frame, 10.0, 2), vec![2, 8, 10]);
+        assert_eq!(frame.valid_pixels(10.0, 1).len(), 10);
+        assert_eq!(frame.valid_pixels(10.0, 2), vec![2, 8, 10]);
     }
 
     #[test]

@@ -1,10 +1,9 @@
 //! The seam between datasets and the mapper: anything that yields scans by index.
 
-use std::path::PathBuf;
-
-use mlmap_core::{Scan, Transform};
+use mlmap_core::Scan;
 
 use crate::error::DatasetError;
+use crate::frame::RgbdFrame;
 use crate::kitti::SemanticKitti;
 use crate::pcd_sequence::PcdSequence;
 
@@ -26,39 +25,6 @@ pub trait ScanSource: Send + Sync {
 
     /// One line for logs and summaries: what is read from where.
     fn describe(&self) -> String;
-}
-
-/// One frame of an RGB-D camera dataset: the image, its depth, the pinhole
-/// intrinsics, the pose and the per-pixel label channels the dataset has.
-/// Images are row-major, `width × height`; pixel `(u, v)` looks along
-/// `((u - cx)/fx, (v - cy)/fy, 1)` in the optical frame (x right, y down, z forward).
-#[derive(Clone, Debug)]
-pub struct RgbdFrame {
-    pub width: usize,
-    pub height: usize,
-    /// 3 bytes (R, G, B) per pixel.
-    pub rgb: Vec<u8>,
-    /// Depth along the optical axis in metres; 0 where invalid.
-    pub depth: Vec<f32>,
-    pub fx: f64,
-    pub fy: f64,
-    pub cx: f64,
-    pub cy: f64,
-    /// Optical frame → map frame.
-    pub camera_to_world: Transform,
-    /// Class id per pixel (0 = unlabelled), when the dataset has a label folder.
-    pub labels: Option<Vec<u32>>,
-    /// Traversability per pixel (0, 1, `NaN` = unknown), when the dataset has one.
-    pub traversability: Option<Vec<f32>>,
-    /// The RGB file (for messages).
-    pub image_path: PathBuf,
-}
-
-/// Pixel `(u, v)` at depth `d` (along the optical axis) as a point in the optical
-/// frame (x right, y down, z forward) of a pinhole camera: `((u − cx)·d/fx, (v − cy)·d/fy, d)`.
-pub fn optical_point(u: usize, v: usize, d: f32, fx: f64, fy: f64, cx: f64, cy: f64) -> [f32; 3] {
-    let z = d as f64;
-    [((u as f64 - cx) * z / fx) as f32, ((v as f64 - cy) * z / fy) as f32, d]
 }
 
 /// A [`ScanSource`] whose scans come from RGB-D frames: a front end can read

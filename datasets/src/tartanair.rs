@@ -21,18 +21,13 @@
 
 pub(crate) mod npy;
 
-use mlmap_core::TRAVERSABILITY;
 use std::path::{Path, PathBuf};
 
 use mlmap_core::{Scan, Transform};
 
 use crate::error::{parse_exact_numbers, read_text, DatasetError};
-use crate::rgbd::valid_depth_pixels;
-use crate::source::{optical_point, CameraSource, RgbdFrame, ScanSource};
-use npy::{read_npy_f32, read_npy_u32};
-
-/// Per-pixel labels and traversability of one frame, where configured.
-type Channels = (Option<Vec<u32>>, Option<Vec<f32>>);
+use crate::frame::{channel_file, check_camera, describe_folder, read_frame, FrameFiles, RgbdFrame};
+use crate::source::{CameraSource, ScanSource};
 
 /// How to read a TartanAir folder.
 #[derive(Clone, Debug, PartialEq)]
@@ -67,23 +62,6 @@ impl Default for TartanAirOptions {
     }
 }
 
-/// One decoded frame.
-#[derive(Clone, Debug)]
-pub struct TartanFrame {
-    pub width: usize,
-    pub height: usize,
-    /// Row-major RGB, 3 bytes per pixel.
-    pub rgb: Vec<u8>,
-    /// Row-major z-depth in metres; 0 where invalid (non-finite or ≤ 0).
-    pub depth: Vec<f32>,
-    /// Optical camera frame (x right, y down, z forward) → world (NED): `pose · P`.
-    pub camera_to_world: Transform,
-    /// Raw label per pixel, when a semantic folder is configured and exists.
-    pub labels: Option<Vec<u32>>,
-    /// Traversability per pixel (0, 1, or `NaN` for unknown), when configured and present.
-    pub traversability: Option<Vec<f32>>,
-}
-
 /// An opened trajectory: poses are read up front, images on demand.
 #[derive(Clone, Debug)]
 pub struct TartanAir {
@@ -101,13 +79,7 @@ impl TartanAir {
     /// Opens a trajectory folder; the number of frames is the number of lines of `pose_left.txt`.
     pub fn open(dir: impl AsRef<Path>, options: TartanAirOptions) -> Result<Self, DatasetError> {
         let dir = dir.as_ref().to_path_buf();
-        if options.stride == 0 {
-            return Err(DatasetError::invalid(&dir, "TartanAir stride must be at least 1"));
-        }
-        let intrinsics = [options.fx, options.fy, options.cx, options.cy];
-        if !intrinsics.iter().all(|v| v.is_finite()) || options.fx <= 0.0 || options.fy <= 0.0 {
-            return Err(DatasetError::invalid(&dir, format!("bad TartanAir intrinsics {intrinsics:?}")));
-        }
+        check_camera(&dir, "TartanAir", [options.fx, options.fy, options.cx, options.cy], options.stride)?;
         let camera_to_world =
             read_tartan_poses(&dir.join("pose_left.txt"))?.iter().map(|pose| pose.compose(&OPTICAL_TO_NED)).collect();
         Ok(TartanAir { dir, options, camera_to_world })
@@ -143,68 +115,27 @@ impl TartanAir {
     }
 
     /// Frame `i`: RGB, depth, pose and the configured label channels.
-    pub fn frame(&self, i: usize) -> Result<TartanFrame, DatasetError> {
-        let camera_to_world = self.check_index(i)?;
-        let (width, height, depth) = self.depth(i)?;
-        let image_path = self.image_path(i);
-        let image = decode_png(&image_path)?.to_rgb8();
-        check_size(&image_path, (image.width() as usize, image.height() as usize), (width, height))?;
-        let (labels, traversability) = self.channels(i, width, height)?;
-        Ok(TartanFrame { width, height, rgb: image.into_raw(), depth, camera_to_world, labels, traversability })
+    pub fn frame(&self, i: usize) -> Result<RgbdFrame, DatasetError> {
+        self.read(i, true)
     }
 
     /// Scan `i`: the valid pixels (depth in `(0, max_depth]`, every `stride`-th row and column)
     /// back-projected into the optical frame, with `to_map = camera_to_world`.
     pub fn scan(&self, i: usize) -> Result<Scan, DatasetError> {
+        Ok(self.read(i, false)?.scan(self.options.max_depth, self.options.stride))
+    }
+
+    fn read(&self, i: usize, with_image: bool) -> Result<RgbdFrame, DatasetError> {
         let camera_to_world = self.check_index(i)?;
-        let (width, height, depth) = self.depth(i)?;
-        let (labels, traversability) = self.channels(i, width, height)?;
         let o = &self.options;
-        let pixels = valid_depth_pixels(&depth, width, height, o.max_depth, o.stride);
-        let points: Vec<[f32; 3]> =
-            pixels.iter().map(|&p| optical_point(p % width, p / width, depth[p], o.fx, o.fy, o.cx, o.cy)).collect();
-        let mut scan = Scan::in_sensor_frame(points, camera_to_world);
-        scan.labels = labels.map(|l| pixels.iter().map(|&p| l[p]).collect());
-        scan.set_field(TRAVERSABILITY, traversability.map(|t| pixels.iter().map(|&p| t[p]).collect()));
-        Ok(scan)
-    }
-
-    /// Width, height and depth (0 where invalid) of frame `i`.
-    fn depth(&self, i: usize) -> Result<(usize, usize, Vec<f32>), DatasetError> {
-        let array = read_npy_f32(&self.depth_path(i))?;
-        let depth = array.data.into_iter().map(|d| if d.is_finite() && d > 0.0 { d } else { 0.0 }).collect();
-        Ok((array.width, array.height, depth))
-    }
-
-    /// The label channels of frame `i` whose folders are configured and exist.
-    fn channels(&self, i: usize, width: usize, height: usize) -> Result<Channels, DatasetError> {
-        let labels = match self.channel_file(&self.options.semantic_folder, i)? {
-            Some(path) => Some(read_labels(&path, width, height)?),
-            None => None,
-        };
-        let traversability = match self.channel_file(&self.options.traversability_folder, i)? {
-            Some(path) => Some(read_traversability(&path, width, height)?),
-            None => None,
-        };
-        Ok((labels, traversability))
-    }
-
-    /// The file of frame `i` in a channel folder; `None` when no folder is configured or the
-    /// folder does not exist, an error when the folder exists without a file for the frame.
-    fn channel_file(&self, folder: &Option<String>, i: usize) -> Result<Option<PathBuf>, DatasetError> {
-        let Some(folder) = folder else { return Ok(None) };
-        let folder = self.dir.join(folder);
-        if !folder.is_dir() {
-            return Ok(None);
-        }
         let names = ["_left.png", "_left_seg.png", "_left.npy", "_left_seg.npy"].map(|s| format!("{i:06}{s}"));
-        match names.iter().map(|n| folder.join(n)).find(|p| p.is_file()) {
-            Some(path) => Ok(Some(path)),
-            None => Err(DatasetError::invalid(
-                &folder.join(&names[0]),
-                format!("no label file for frame {i} (tried {})", names.join(", ")),
-            )),
-        }
+        let files = FrameFiles {
+            image: self.image_path(i),
+            depth: self.depth_path(i),
+            labels: channel_file(&self.dir, &o.semantic_folder, i, &names)?,
+            traversability: channel_file(&self.dir, &o.traversability_folder, i, &names)?,
+        };
+        read_frame(files, [o.fx, o.fy, o.cx, o.cy], camera_to_world, with_image)
     }
 
     fn check_index(&self, i: usize) -> Result<Transform, DatasetError> {
@@ -217,11 +148,7 @@ impl TartanAir {
 
     /// One line for logs.
     pub fn describe(&self) -> String {
-        let folder = |f: &Option<String>| match f {
-            None => "none".to_string(),
-            Some(f) if self.dir.join(f).is_dir() => format!("{f}/"),
-            Some(f) => format!("{f}/ (absent)"),
-        };
+        let folder = |f: &Option<String>| describe_folder(&self.dir, f);
         let o = &self.options;
         format!(
             "TartanAir {}: {} frames, NED world as map frame, fx {} fy {} cx {} cy {}, max depth {} m, stride {}, \
@@ -256,22 +183,7 @@ impl ScanSource for TartanAir {
 
 impl CameraSource for TartanAir {
     fn frame(&self, i: usize) -> Result<RgbdFrame, DatasetError> {
-        let f = TartanAir::frame(self, i)?;
-        let o = &self.options;
-        Ok(RgbdFrame {
-            width: f.width,
-            height: f.height,
-            rgb: f.rgb,
-            depth: f.depth,
-            fx: o.fx,
-            fy: o.fy,
-            cx: o.cx,
-            cy: o.cy,
-            camera_to_world: f.camera_to_world,
-            labels: f.labels,
-            traversability: f.traversability,
-            image_path: self.image_path(i),
-        })
+        TartanAir::frame(self, i)
     }
 
     fn max_depth(&self) -> f32 {
@@ -303,56 +215,6 @@ fn read_tartan_poses(path: &Path) -> Result<Vec<Transform>, DatasetError> {
         poses.push(Transform::from_translation_quaternion([tx, ty, tz], [qx, qy, qz, qw]));
     }
     Ok(poses)
-}
-
-pub(crate) fn decode_png(path: &Path) -> Result<image::DynamicImage, DatasetError> {
-    let bytes = crate::error::read_bytes(path)?;
-    image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
-        .map_err(|e| DatasetError::invalid(path, format!("cannot decode PNG: {e}")))
-}
-
-pub(crate) fn check_size(path: &Path, found: (usize, usize), expected: (usize, usize)) -> Result<(), DatasetError> {
-    if found == expected {
-        return Ok(());
-    }
-    Err(DatasetError::invalid(
-        path,
-        format!("image is {}x{}, the depth image is {}x{}", found.0, found.1, expected.0, expected.1),
-    ))
-}
-
-/// Integer pixel values of a grayscale PNG (8 or 16 bit) or an integer `.npy`.
-fn read_integer_image(path: &Path, width: usize, height: usize) -> Result<Vec<u32>, DatasetError> {
-    if path.extension().is_some_and(|e| e == "npy") {
-        let array = read_npy_u32(path)?;
-        check_size(path, (array.width, array.height), (width, height))?;
-        return Ok(array.data);
-    }
-    let image = decode_png(path)?;
-    check_size(path, (image.width() as usize, image.height() as usize), (width, height))?;
-    match image {
-        image::DynamicImage::ImageLuma8(img) => Ok(img.into_raw().into_iter().map(u32::from).collect()),
-        image::DynamicImage::ImageLuma16(img) => Ok(img.into_raw().into_iter().map(u32::from).collect()),
-        other => Err(DatasetError::invalid(
-            path,
-            format!("label image must be 8- or 16-bit grayscale, not {:?}", other.color()),
-        )),
-    }
-}
-
-pub(crate) fn read_labels(path: &Path, width: usize, height: usize) -> Result<Vec<u32>, DatasetError> {
-    read_integer_image(path, width, height)
-}
-
-pub(crate) fn read_traversability(path: &Path, width: usize, height: usize) -> Result<Vec<f32>, DatasetError> {
-    if path.extension().is_some_and(|e| e == "npy") {
-        if let Ok(array) = read_npy_f32(path) {
-            check_size(path, (array.width, array.height), (width, height))?;
-            return Ok(array.data.into_iter().map(|t| if (0.0..=1.0).contains(&t) { t } else { f32::NAN }).collect());
-        }
-    }
-    let values = read_integer_image(path, width, height)?;
-    Ok(values.into_iter().map(|t| if t <= 1 { t as f32 } else { f32::NAN }).collect())
 }
 
 #[cfg(test)]

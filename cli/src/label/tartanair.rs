@@ -28,7 +28,7 @@ pub(super) fn run_tartanair(cfg: &RawConfig, lc: &LabelingConfig, options: &Labe
     if n == 0 {
         bail!("{} has no frames", ta.describe());
     }
-    let frames: Vec<mlmap_datasets::TartanFrame> = (0..n).map(|i| ta.frame(i)).collect::<Result<_, _>>()?;
+    let frames: Vec<mlmap_datasets::RgbdFrame> = (0..n).map(|i| ta.frame(i)).collect::<Result<_, _>>()?;
     let poses: Vec<Transform> = frames.iter().map(|f| NED_TO_Z_UP.compose(&f.camera_to_world)).collect();
     let center = {
         let s = poses.iter().fold([0.0, 0.0], |a, p| [a[0] + p.translation()[0], a[1] + p.translation()[1]]);
