@@ -2,7 +2,6 @@
 //! the scene, with Gaussian range noise and the simulated network's labels.
 
 use mlmap_core::TRAVERSABILITY;
-use std::collections::BTreeMap;
 
 use mlmap_core::{Scan, Transform};
 use rayon::prelude::*;
@@ -136,8 +135,6 @@ pub(crate) fn render(
     let mut scan = Scan::in_sensor_frame(points, *pose);
     scan.labels = Some(predictions.iter().map(|p| p.class).collect());
     scan.set_field(TRAVERSABILITY, Some(predictions.iter().map(|p| if p.traversable { 1.0 } else { 0.0 }).collect()));
-    let mut fields = BTreeMap::new();
-    fields.insert("friction".to_string(), predictions.iter().map(|p| p.friction).collect());
-    scan.fields = fields;
+    scan.set_field("friction", Some(predictions.iter().map(|p| p.friction).collect()));
     LidarFrame { scan, truth, surface_points }
 }
