@@ -8,9 +8,9 @@ use mlmap_datasets::kitti_camera::{KittiCamera, KittiCameraOptions};
 use mlmap_datasets::rosbag::{BagOptions, RosBagSource};
 use mlmap_datasets::{
     CameraSource, LabelSet, PcdSequence, Rgbd, RgbdOptions, ScanSource, SemanticKitti, SemanticKittiOptions, TartanAir,
-    TartanAirOptions,
+    TartanAirOptions, WorldTruth,
 };
-use mlmap_sim::{SyntheticConfig, SyntheticWorld};
+use mlmap_sim::{SyntheticCamera, SyntheticConfig, SyntheticWorld};
 
 use crate::config::RawConfig;
 
@@ -143,6 +143,14 @@ pub fn synthetic_world(cfg: &RawConfig) -> Result<SyntheticWorld> {
     Ok(SyntheticWorld::generate(&c)?)
 }
 
+/// The dense ground truth of the configured world, where it has one (the synthetic world).
+pub fn world_truth(cfg: &RawConfig) -> Result<Option<Box<dyn WorldTruth>>> {
+    Ok(match format(cfg)?.as_str() {
+        "synthetic" => Some(Box::new(synthetic_world(cfg)?)),
+        _ => None,
+    })
+}
+
 fn stride(cfg: &RawConfig) -> Result<usize> {
     let n = cfg.i64_or("stride", 1);
     if n < 1 {
@@ -156,7 +164,7 @@ fn label_folder(cfg: &RawConfig, key: &str) -> Option<String> {
     cfg.get(key).and_then(|v| v.as_str()).map(|s| s.trim_end_matches('/').to_string())
 }
 
-/// Opens a camera dataset (`tartanair`, `rgbd`); `None` for other formats.
+/// Opens a camera dataset (`tartanair`, `rgbd`, the `synthetic` world's camera); `None` for other formats.
 pub fn open_camera(cfg: &RawConfig) -> Result<Option<Box<dyn CameraSource>>> {
     let fmt = format(cfg)?;
     Ok(match fmt.as_str() {
@@ -193,18 +201,20 @@ pub fn open_camera(cfg: &RawConfig) -> Result<Option<Box<dyn CameraSource>>> {
             };
             Some(Box::new(Rgbd::open(dir(cfg)?, options)?))
         }
+        "synthetic" => Some(Box::new(SyntheticCamera::new(synthetic_world(cfg)?, stride(cfg)?))),
         _ => None,
     })
 }
 
 /// Opens the configured scans. With `model`, a camera dataset's frames are
-/// labelled by the network (`segmented`, with the `frontend` feature).
+/// labelled by the network (`segmented`, with the `frontend` feature); for the
+/// synthetic world that means its camera instead of its LiDAR.
 pub fn open(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
     let source = match cfg.path("model") {
         Some(model) => {
             let camera = open_camera(cfg)?.ok_or_else(|| {
                 config_error!(
-                    "`model` labels camera frames, but format `{}` has none (use tartanair or rgbd)",
+                    "`model` labels camera frames, but format `{}` has none (use tartanair, rgbd or synthetic)",
                     format(cfg).unwrap_or_default()
                 )
             })?;

@@ -146,18 +146,23 @@ fn write_training_frames(dir: &Path, cameras: &[CameraFrame]) -> Result<usize> {
         std::fs::create_dir_all(dir.join(sub)).with_context(|| format!("cannot create {}", dir.join(sub).display()))?;
     }
     cameras.par_iter().enumerate().try_for_each(|(i, c)| -> Result<()> {
-        let (w, h) = (c.width as u32, c.height as u32);
+        let (w, h) = (c.rgbd.width as u32, c.rgbd.height as u32);
         let name = format!("{i:06}.png");
-        let rgb = image::RgbImage::from_raw(w, h, c.rgb.clone()).context("camera frame size")?;
+        let rgb = image::RgbImage::from_raw(w, h, c.rgbd.rgb.clone()).context("camera frame size")?;
         let semantic: Vec<u8> = c.truth_class.iter().map(|&k| if k == 0 { 255 } else { k }).collect();
         let gray = |v: Vec<u8>| image::GrayImage::from_raw(w, h, v).context("camera frame size");
         render::save_any(&rgb, &dir.join("rgb").join(&name))?;
         render::save_any(&gray(semantic)?, &dir.join("semantic").join(&name))?;
         render::save_any(&gray(c.truth_traversable.clone())?, &dir.join("traversability").join(&name))?;
-        mlmap_datasets::rgbd::write_depth(&dir.join("depth").join(format!("{i:06}.npy")), c.width, c.height, &c.depth)?;
+        mlmap_datasets::rgbd::write_depth(
+            &dir.join("depth").join(format!("{i:06}.npy")),
+            c.rgbd.width,
+            c.rgbd.height,
+            &c.rgbd.depth,
+        )?;
         Ok(())
     })?;
-    let poses: Vec<_> = cameras.iter().map(|c| c.pose).collect();
+    let poses: Vec<_> = cameras.iter().map(|c| c.rgbd.camera_to_world).collect();
     mlmap_datasets::rgbd::write_poses(&dir.join(mlmap_datasets::rgbd::POSES_FILE), &poses)?;
     if let Some(c) = cameras.first() {
         let yaml = format!(
@@ -168,7 +173,7 @@ fn write_training_frames(dir: &Path, cameras: &[CameraFrame]) -> Result<usize> {
              format: rgbd\ndir: .\nfx: {:?}\nfy: {:?}\ncx: {:?}\ncy: {:?}\n\
              label_set: synthetic\nnum_class: {NUM_CLASSES}\n\
              semantic_img_folder: semantic\ntraversability_img_folder: traversability\n",
-            c.fx, c.fy, c.cx, c.cy
+            c.rgbd.fx, c.rgbd.fy, c.rgbd.cx, c.rgbd.cy
         );
         let path = dir.join("dataset.yaml");
         std::fs::write(&path, yaml).with_context(|| format!("cannot write {}", path.display()))?;
@@ -204,7 +209,8 @@ fn network_input(cameras: &mut [CameraFrame], model: &Path, threads: usize, stri
     let t = Instant::now();
     let (mut scans, mut truth) = (Vec::new(), Vec::new());
     for (i, c) in cameras.iter_mut().enumerate() {
-        let seg = segmenter.segment(&c.rgb, c.width, c.height).with_context(|| format!("camera frame {i}"))?;
+        let seg =
+            segmenter.segment(&c.rgbd.rgb, c.rgbd.width, c.rgbd.height).with_context(|| format!("camera frame {i}"))?;
         if seg.num_classes > NUM_CLASSES as usize {
             bail!(
                 "the model {} has {} semantic classes, the synthetic world {NUM_CLASSES}",
@@ -212,20 +218,20 @@ fn network_input(cameras: &mut [CameraFrame], model: &Path, threads: usize, stri
                 seg.num_classes
             );
         }
-        let intrinsics = Intrinsics { fx: c.fx, fy: c.fy, cx: c.cx, cy: c.cy };
-        let scan =
-            backproject(&seg, &c.depth, intrinsics, c.pose, stride).with_context(|| format!("camera frame {i}"))?;
+        let intrinsics = Intrinsics { fx: c.rgbd.fx, fy: c.rgbd.fy, cx: c.rgbd.cx, cy: c.rgbd.cy };
+        let scan = backproject(&seg, &c.rgbd.depth, intrinsics, c.rgbd.camera_to_world, stride)
+            .with_context(|| format!("camera frame {i}"))?;
         let mut classes = Vec::with_capacity(scan.len());
-        for v in (0..c.height).step_by(stride) {
-            for u in (0..c.width).step_by(stride) {
-                if c.depth[v * c.width + u] > 0.0 {
-                    classes.push(c.truth_class[v * c.width + u] as u32);
+        for v in (0..c.rgbd.height).step_by(stride) {
+            for u in (0..c.rgbd.width).step_by(stride) {
+                if c.rgbd.depth[v * c.rgbd.width + u] > 0.0 {
+                    classes.push(c.truth_class[v * c.rgbd.width + u] as u32);
                 }
             }
         }
         debug_assert_eq!(classes.len(), scan.len());
-        for p in 0..c.width * c.height {
-            if c.depth[p] > 0.0 {
+        for p in 0..c.rgbd.width * c.rgbd.height {
+            if c.rgbd.depth[p] > 0.0 {
                 c.pred_class[p] = seg.classes[p];
                 c.pred_traversable[p] = u8::from(seg.traversable_probability[p] > 0.5);
             }
@@ -272,10 +278,12 @@ pub fn run(out: &Path, sets: &[String]) -> Result<DemoOutcome> {
     bar.finish_and_clear();
     let mapping_seconds = t_map.elapsed().as_secs_f64();
 
-    let reprojection = eval::eval_reprojection(&map, &TRAVERSABILITY_LAYERS, &cameras)?;
+    let frames: Vec<_> = cameras.iter().map(CameraFrame::truth_frame).collect();
+    let reprojection = eval::eval_reprojection(&map, &TRAVERSABILITY_LAYERS, &frames)?;
     // Dense enough that every cell and every pixel gets samples.
     let samples = world.surface_samples(map.geometry().resolution() / 2.0);
-    let truth = eval::cell_truth(&samples, &map);
+    let truth_samples: Vec<_> = samples.iter().map(|(p, t)| t.sample_at(*p)).collect();
+    let truth = eval::cell_truth(&truth_samples, &map);
     let voxel = eval::eval_voxels(&map, &TRAVERSABILITY_LAYERS, &truth, &eval::last_network_call(&input.scans, &map))?;
     let semantic = eval::eval_points_with(&map, "semantic", input.scans.len(), &[], |i| {
         Ok((input.scans[i].clone(), input.truth[i].clone()))

@@ -307,7 +307,7 @@ fn run(cli: &Cli) -> Result<()> {
             for (n, r) in &t.layers {
                 v[n.as_str()] = row(r);
             }
-            let voxel = eval::synthetic_voxel_table(&m, &c, &names)?;
+            let voxel = eval::voxel_table(&m, &c, &names)?;
             if let Some(vx) = &voxel {
                 let mut vj = json!({ "cells": vx.cells, "segmentation": row(&vx.segmentation) });
                 for (n, r) in &vx.layers {

@@ -78,7 +78,7 @@ fn segment_writes_label_images_equal_to_the_segmenter() {
     let mut inputs = Vec::new();
     for (i, name) in ["b_frame.png", "a_frame.png", "c_frame.jpg"].iter().enumerate() {
         let f = world.camera(i);
-        let img = image::RgbImage::from_raw(f.width as u32, f.height as u32, f.rgb.clone()).unwrap();
+        let img = image::RgbImage::from_raw(f.rgbd.width as u32, f.rgbd.height as u32, f.rgbd.rgb.clone()).unwrap();
         let path = images.path().join(name);
         img.save(&path).unwrap();
         inputs.push(path);
@@ -137,7 +137,7 @@ fn segment_rejects_bad_inputs_naming_them() {
 
     let images = tempfile::tempdir().unwrap();
     let f = small_world().camera(0);
-    image::RgbImage::from_raw(96, 72, f.rgb).unwrap().save(images.path().join("good.png")).unwrap();
+    image::RgbImage::from_raw(96, 72, f.rgbd.rgb).unwrap().save(images.path().join("good.png")).unwrap();
     let o = mlmap(&["segment", "--model", "no/such/model.onnx", "--images", s(images.path()), "--out", s(out.path())]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("no/such/model.onnx") && stderr(&o).contains("does not exist"), "{}", stderr(&o));
@@ -273,14 +273,14 @@ fn rgbd_bad_inputs_give_clear_errors() {
     let o = mlmap(&[
         "run",
         "--dataset",
-        s(&common::repo().join("config/datasets/synthetic.yaml")),
+        s(&common::repo().join("config/datasets/sim_structured.yaml")),
         "--set",
         "model=models/mtl_tiny.onnx",
         "--out",
         s(&out),
     ]);
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("`model`") && stderr(&o).contains("synthetic"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("`model`") && stderr(&o).contains("pcd"), "{}", stderr(&o));
 
     std::fs::remove_file(frames.join("depth").join("000002.npy")).unwrap();
     let o = run(&[]);
@@ -345,4 +345,36 @@ fn tartanair_frames_labelled_by_the_network_keep_the_readers_points() {
     assert_eq!(a.to_map, b.to_map);
     assert!(b.labels.as_ref().unwrap().iter().all(|&l| l < 256));
     assert_eq!(b.field(TRAVERSABILITY).unwrap().len(), a.len());
+}
+
+#[test]
+fn the_synthetic_worlds_camera_is_labelled_by_the_network() {
+    if !runtime_available("the_synthetic_worlds_camera_is_labelled_by_the_network") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (method, model) = (common::repo().join("config/methods/multilayer.yaml"), model());
+    let dataset = common::repo().join("config/datasets/synthetic.yaml");
+    let model = format!("model={}", s(&model));
+    let out = dir.path().join("out");
+    let o = mlmap(&[
+        "run",
+        "--json",
+        "--method",
+        s(&method),
+        "--dataset",
+        s(&dataset),
+        "--set",
+        &model,
+        "--set",
+        "scan_num=2",
+        "--set",
+        "stride=4",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON summary");
+    let described = v["dataset"].as_str().unwrap_or_default();
+    assert!(described.contains("camera") && described.contains("labelled by the network"), "{v}");
 }

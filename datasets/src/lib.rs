@@ -14,7 +14,8 @@
 //!   both are [`CameraSource`]s, so a front end can label their frames itself;
 //! - [`rosbag`]: ROS 1 bags ([`rosbag::RosBagSource`], `format: rosbag`): PointCloud2 clouds with
 //!   the origins from a PoseStamped topic, decoded by [`pointcloud2`] (offsets, padding, endianness);
-//! - [`labels`]: label sets ([`LabelSet`]) read from `config/labels/*.yaml`.
+//! - [`labels`]: label sets ([`LabelSet`]) read from `config/labels/*.yaml`;
+//! - [`truth`]: dense ground truth ([`WorldTruth`]) for the voxel and reprojection protocols.
 //!
 //! Every failure is a [`DatasetError`] that names the file and what is wrong.
 //!
@@ -59,6 +60,7 @@ pub mod rgbd;
 pub mod rosbag;
 pub mod source;
 pub mod tartanair;
+pub mod truth;
 
 #[cfg(test)]
 mod test_data;
@@ -72,3 +74,4 @@ pub use pcd_sequence::PcdSequence;
 pub use rgbd::{Rgbd, RgbdOptions};
 pub use source::{CameraSource, ScanSource};
 pub use tartanair::{TartanAir, TartanAirOptions};
+pub use truth::{SurfaceSample, TruthFrame, WorldTruth};

@@ -53,7 +53,7 @@ fn rust_labels_match_python_onnxruntime() {
     // The upper 128×96 middle of a synthetic camera frame: ground and the scene beyond.
     let frame = common::world().camera(3);
     let (w, h) = (128, 96);
-    let rgb = crop(&frame.rgb, frame.width, (frame.width - w) / 2, (frame.height - h) / 2, w, h);
+    let rgb = crop(&frame.rgbd.rgb, frame.rgbd.width, (frame.rgbd.width - w) / 2, (frame.rgbd.height - h) / 2, w, h);
 
     let dir = tempfile::tempdir().unwrap();
     let image = dir.path().join("image.rgb");

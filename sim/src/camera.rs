@@ -2,6 +2,7 @@
 //! exact label images and the simulated network's label images.
 
 use mlmap_core::Transform;
+use mlmap_datasets::{RgbdFrame, TruthFrame};
 use rayon::prelude::*;
 
 use super::boundary::ObservedImage;
@@ -15,23 +16,14 @@ use super::shading::{sky, to_rgb8, Shader};
 /// Value of `truth_traversable` / `pred_traversable` where a pixel sees no surface.
 pub const NO_SURFACE: u8 = 255;
 
-/// One camera frame. Images are row-major, `width × height` pixels; pixel
-/// `(u, v)` looks along `((u - cx)/fx, (v - cy)/fy, 1)` in the optical frame.
+/// One camera frame: what the RGB-D camera gives, with the exact truth and
+/// the simulated network's output per pixel (row-major like the images).
 #[derive(Clone, Debug)]
 pub struct CameraFrame {
-    pub width: usize,
-    pub height: usize,
-    pub fx: f64,
-    pub fy: f64,
-    pub cx: f64,
-    pub cy: f64,
-    /// Optical frame (x right, y down, z forward) → world.
-    pub pose: Transform,
-    /// 3 bytes (R, G, B) per pixel.
-    pub rgb: Vec<u8>,
-    /// Noisy depth along the optical axis (m); 0.0 where there is no surface
-    /// within `max_depth`.
-    pub depth: Vec<f32>,
+    /// Colour, noisy depth (0.0 where there is no surface within `max_depth`),
+    /// intrinsics and pose; no label channels: the truth is kept below, and
+    /// [`CameraFrame::with_truth`] makes it the channels.
+    pub rgbd: RgbdFrame,
     /// Exact class per pixel (0 where there is no surface).
     pub truth_class: Vec<u8>,
     /// Exact traversability: 1, 0, or [`NO_SURFACE`].
@@ -40,6 +32,29 @@ pub struct CameraFrame {
     pub pred_class: Vec<u8>,
     /// The simulated network's traversability: 1, 0, or [`NO_SURFACE`].
     pub pred_traversable: Vec<u8>,
+}
+
+impl CameraFrame {
+    /// The frame as an RGB-D dataset has it: the exact truth as its label
+    /// channels, like the label folders `mlmap demo` writes (class 0 and
+    /// traversability `NaN` where there is no surface).
+    pub fn with_truth(&self) -> RgbdFrame {
+        RgbdFrame {
+            labels: Some(self.truth_class.iter().map(|&c| c as u32).collect()),
+            traversability: Some(traversability_channel(&self.truth_traversable)),
+            ..self.rgbd.clone()
+        }
+    }
+
+    /// The frame for the reprojection protocol: the truth and the network's calls.
+    pub fn truth_frame(&self) -> TruthFrame {
+        TruthFrame { frame: self.with_truth(), segmentation: traversability_channel(&self.pred_traversable) }
+    }
+}
+
+/// 1 / 0 / [`NO_SURFACE`] as a traversability channel: 1.0 / 0.0 / `NaN`.
+pub(crate) fn traversability_channel(t: &[u8]) -> Vec<f32> {
+    t.iter().map(|&t| if t == NO_SURFACE { f32::NAN } else { t as f32 }).collect()
 }
 
 /// What one pixel's ray found: the surface and its truth, the world direction,
@@ -74,6 +89,7 @@ pub(crate) fn render(
     shader: &Shader,
     pose: &Transform,
     frame: usize,
+    image_path: std::path::PathBuf,
 ) -> CameraFrame {
     let (w, h) = (config.width, config.height);
     let origin = pose.translation();
@@ -132,15 +148,20 @@ pub(crate) fn render(
     let depth_key = key(network.seed, Stream::CameraDepth, frame as u64);
     let pixel_key = key(network.seed, Stream::CameraPixel, frame as u64);
     let mut out = CameraFrame {
-        width: w,
-        height: h,
-        fx: config.fx,
-        fy: config.fy,
-        cx: config.cx,
-        cy: config.cy,
-        pose: *pose,
-        rgb: vec![0; 3 * w * h],
-        depth: vec![0.0; w * h],
+        rgbd: RgbdFrame {
+            width: w,
+            height: h,
+            rgb: vec![0; 3 * w * h],
+            depth: vec![0.0; w * h],
+            fx: config.fx,
+            fy: config.fy,
+            cx: config.cx,
+            cy: config.cy,
+            camera_to_world: *pose,
+            labels: None,
+            traversability: None,
+            image_path,
+        },
         truth_class: vec![0; w * h],
         truth_traversable: vec![NO_SURFACE; w * h],
         pred_class: vec![0; w * h],
@@ -159,13 +180,13 @@ pub(crate) fn render(
         })
         .collect();
     for (i, c) in colours.iter().enumerate() {
-        out.rgb[3 * i..3 * i + 3].copy_from_slice(c);
+        out.rgbd.rgb[3 * i..3 * i + 3].copy_from_slice(c);
     }
     for ((i, hit, truth), prediction) in seen.iter().zip(&predictions) {
         let i = *i;
         let axial = hit.t * pixels[i].axial;
         let noisy = axial * (1.0 + config.depth_noise_std * gaussian(combine(depth_key, i as u64)));
-        out.depth[i] = noisy.max(1e-3) as f32;
+        out.rgbd.depth[i] = noisy.max(1e-3) as f32;
         out.truth_class[i] = truth.class as u8;
         out.truth_traversable[i] = truth.traversable as u8;
         out.pred_class[i] = prediction.class as u8;

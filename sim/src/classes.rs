@@ -6,6 +6,7 @@
 use std::fmt::Write as _;
 
 use mlmap_datasets::labels::{LabelClass, LabelSet};
+use mlmap_datasets::SurfaceSample;
 
 /// Class ids of the synthetic label set. Class 0 is free space / no surface.
 pub mod class {
@@ -150,6 +151,13 @@ impl PartialEq for SurfaceTruth {
 }
 
 impl Eq for SurfaceTruth {}
+
+impl SurfaceTruth {
+    /// The truth at `point` as the evaluation protocols take it (friction as the field).
+    pub fn sample_at(&self, point: [f32; 3]) -> SurfaceSample {
+        SurfaceSample { point, traversable: self.traversable, field: self.friction }
+    }
+}
 
 /// The label set as a [`LabelSet`], the same as `config/labels/synthetic.yaml`.
 pub fn label_set() -> LabelSet {

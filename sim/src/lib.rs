@@ -86,4 +86,5 @@ pub use config::{
 pub use error::SyntheticError;
 pub use layout::Landmarks;
 pub use lidar::LidarFrame;
+pub use source::SyntheticCamera;
 pub use world::SyntheticWorld;

@@ -47,8 +47,8 @@ fn same_seed_gives_identical_frames_whatever_the_thread_count() {
             let camera = world.camera(2);
             (
                 bits(&world.lidar(2)),
-                camera.rgb,
-                camera.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+                camera.rgbd.rgb,
+                camera.rgbd.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
                 camera.pred_class,
             )
         })
@@ -229,16 +229,17 @@ fn camera_depth_back_projects_onto_surfaces_and_agrees_with_lidar_geometry() {
     for i in [1, 4] {
         let cam = world.camera(i);
         let (mut checked, mut classes_agree) = (0, 0);
-        for v in (0..cam.height).step_by(3) {
-            for u in (0..cam.width).step_by(3) {
-                let k = v * cam.width + u;
-                let z = cam.depth[k] as f64;
+        for v in (0..cam.rgbd.height).step_by(3) {
+            for u in (0..cam.rgbd.width).step_by(3) {
+                let k = v * cam.rgbd.width + u;
+                let z = cam.rgbd.depth[k] as f64;
                 if z == 0.0 {
                     assert_eq!(cam.truth_traversable[k], NO_SURFACE);
                     continue;
                 }
-                let optical = [(u as f64 - cam.cx) / cam.fx * z, (v as f64 - cam.cy) / cam.fy * z, z];
-                let p = cam.pose.apply(optical);
+                let optical =
+                    [(u as f64 - cam.rgbd.cx) / cam.rgbd.fx * z, (v as f64 - cam.rgbd.cy) / cam.rgbd.fy * z, z];
+                let p = cam.rgbd.camera_to_world.apply(optical);
                 let truth = world.truth_at(p, 2e-3 * z.max(1.0)).unwrap_or_else(|| panic!("pixel ({u}, {v}) at {p:?}"));
                 checked += 1;
                 classes_agree += (truth.class == cam.truth_class[k] as u32) as usize;
@@ -251,19 +252,19 @@ fn camera_depth_back_projects_onto_surfaces_and_agrees_with_lidar_geometry() {
     // project to pixels whose depth agrees.
     let lidar = world.lidar(1);
     let cam = world.camera(1);
-    let to_cam = cam.pose.inverse();
+    let to_cam = cam.rgbd.camera_to_world.inverse();
     let (mut compared, mut agree) = (0, 0);
     for p in lidar.surface_points.iter().step_by(2) {
         let q = to_cam.apply(*p);
         if q[2] < 1.0 {
             continue;
         }
-        let u = (cam.fx * q[0] / q[2] + cam.cx).round();
-        let v = (cam.fy * q[1] / q[2] + cam.cy).round();
-        if u < 0.0 || v < 0.0 || u >= cam.width as f64 || v >= cam.height as f64 {
+        let u = (cam.rgbd.fx * q[0] / q[2] + cam.rgbd.cx).round();
+        let v = (cam.rgbd.fy * q[1] / q[2] + cam.rgbd.cy).round();
+        if u < 0.0 || v < 0.0 || u >= cam.rgbd.width as f64 || v >= cam.rgbd.height as f64 {
             continue;
         }
-        let depth = cam.depth[v as usize * cam.width + u as usize] as f64;
+        let depth = cam.rgbd.depth[v as usize * cam.rgbd.width + u as usize] as f64;
         compared += 1;
         agree += ((depth - q[2]).abs() < 0.05 * q[2] + 0.05) as usize;
     }
@@ -319,6 +320,38 @@ fn scan_source_serves_scans_and_truth() {
     let err = source.scan(6).expect_err("out of range").to_string();
     assert!(err.contains("no scan 6") && err.contains("seed 7"), "{err}");
     assert!(source.describe().contains("synthetic world"));
+}
+
+#[test]
+fn camera_source_frames_carry_the_truth_and_scans_the_network() {
+    use mlmap_datasets::{CameraSource, ScanSource, WorldTruth};
+    let world = small_world();
+    let camera = SyntheticCamera::new(SyntheticWorld::generate(&small_config()).expect("generates"), 2);
+    assert_eq!(camera.len(), 6);
+    let rendered = world.camera(1);
+    let frame = camera.frame(1).expect("frame");
+    assert_eq!(frame.depth, rendered.rgbd.depth);
+    let pixels = frame.valid_pixels(camera.max_depth(), 2);
+    assert_eq!(
+        pixels.len(),
+        (0..96)
+            .step_by(2)
+            .flat_map(|v| (0..128).step_by(2).map(move |u| v * 128 + u))
+            .filter(|&k| rendered.rgbd.depth[k] > 0.0)
+            .count()
+    );
+    let scan = camera.scan(1).expect("scan");
+    let truth = camera.ground_truth(1).expect("truth").expect("has truth");
+    let at = |image: &[u8]| -> Vec<u32> { pixels.iter().map(|&k| image[k] as u32).collect() };
+    assert_eq!((scan.labels.as_ref(), &truth), (Some(&at(&rendered.pred_class)), &at(&rendered.truth_class)));
+    assert!(camera.frame(6).expect_err("out of range").to_string().contains("no scan 6"));
+
+    let truth_frame = world.truth_frame(1).expect("truth frame");
+    let traversable = truth_frame.frame.traversability.expect("true traversability");
+    for k in pixels {
+        assert_eq!(traversable[k], rendered.truth_traversable[k] as f32);
+        assert_eq!(truth_frame.segmentation[k], rendered.pred_traversable[k] as f32);
+    }
 }
 
 #[test]

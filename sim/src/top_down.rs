@@ -65,7 +65,7 @@ fn writes_top_down_and_camera_pictures() {
 
     for i in [0, world.len() / 2, world.len() - 3] {
         let cam = world.camera(i);
-        let (cw, ch) = (cam.width, cam.height);
+        let (cw, ch) = (cam.rgbd.width, cam.rgbd.height);
         // RGB | true classes | predicted classes | predicted traversability, side by side.
         let mut strip = vec![0u8; 3 * 4 * cw * ch];
         for v in 0..ch {
@@ -73,7 +73,7 @@ fn writes_top_down_and_camera_pictures() {
                 let k = v * cw + u;
                 let out = |panel: usize| 3 * (v * 4 * cw + panel * cw + u);
                 let o = out(0);
-                strip[o..o + 3].copy_from_slice(&cam.rgb[3 * k..3 * k + 3]);
+                strip[o..o + 3].copy_from_slice(&cam.rgbd.rgb[3 * k..3 * k + 3]);
                 let o = out(1);
                 strip[o..o + 3].copy_from_slice(&CLASSES[cam.truth_class[k] as usize].color);
                 let o = out(2);

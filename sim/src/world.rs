@@ -105,7 +105,9 @@ impl SyntheticWorld {
     /// If `i >= self.len()`.
     pub fn camera(&self, i: usize) -> CameraFrame {
         let pose = self.camera_pose(i);
-        camera::render(&self.scene, &self.config.camera, &self.network(), &self.shader, &pose, i)
+        // No file behind the image: messages name the world and the frame.
+        let name = format!("synthetic world (seed {}), camera frame {i}", self.config.seed).into();
+        camera::render(&self.scene, &self.config.camera, &self.network(), &self.shader, &pose, i, name)
     }
 
     /// The truth of the visible surface nearest to `p` (world frame), if one is

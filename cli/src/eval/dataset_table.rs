@@ -1,11 +1,10 @@
 //! The traversability table for a configured dataset: image reprojection on
-//! the synthetic world's camera frames, the point-query rule on LiDAR
-//! datasets with ground-truth labels (truth: the label set's traversable
-//! classes; unlabelled points ignored).
+//! a world with dense ground truth (the synthetic world's camera frames), the
+//! point-query rule on datasets with ground-truth labels (truth: the label
+//! set's traversable classes; unlabelled points ignored).
 
 use anyhow::{anyhow, Result};
 use mlmap_core::Map;
-use mlmap_sim::CameraFrame;
 use rayon::prelude::*;
 
 use super::reprojection::{eval_reprojection, eval_traversability_points, TraversabilityTable};
@@ -13,16 +12,14 @@ use super::voxel::{cell_truth, eval_voxels, last_network_call, VoxelEvaluation};
 use mlmap::config::RawConfig;
 use mlmap::dataset;
 
-/// Voxel IoU on the synthetic world against its exact traversability (and the
-/// last network call per cell as the single-frame row).
-pub fn synthetic_voxel_table(map: &Map, cfg: &RawConfig, layers: &[&str]) -> Result<Option<VoxelEvaluation>> {
-    if dataset::format(cfg)? != "synthetic" {
-        return Ok(None);
-    }
-    let world = dataset::synthetic_world(cfg)?;
-    let frames: Vec<_> = (0..world.len()).into_par_iter().map(|i| world.lidar(i)).collect();
+/// Voxel IoU against the world's exact traversability, where it has one (and
+/// the last network call per cell of the configured scans as the single-frame row).
+pub fn voxel_table(map: &Map, cfg: &RawConfig, layers: &[&str]) -> Result<Option<VoxelEvaluation>> {
+    let Some(world) = dataset::world_truth(cfg)? else { return Ok(None) };
+    let source = dataset::open(cfg)?;
+    let scans = (0..source.len()).into_par_iter().map(|i| source.scan(i)).collect::<Result<Vec<_>, _>>()?;
     let truth = cell_truth(&world.surface_samples(map.geometry().resolution() / 2.0), map);
-    Ok(Some(eval_voxels(map, layers, &truth, &last_network_call(frames.iter().map(|f| &f.scan), map))?))
+    Ok(Some(eval_voxels(map, layers, &truth, &last_network_call(&scans, map))?))
 }
 
 /// Which protocol was used, and the table.
@@ -31,10 +28,10 @@ pub fn traversability_table(
     cfg: &RawConfig,
     layers: &[&str],
 ) -> Result<(&'static str, TraversabilityTable)> {
-    if dataset::format(cfg)? == "synthetic" {
-        let world = dataset::synthetic_world(cfg)?;
-        let cameras: Vec<CameraFrame> = (0..world.len()).into_par_iter().map(|i| world.camera(i)).collect();
-        return Ok(("reprojection", eval_reprojection(map, layers, &cameras)?));
+    if let Some(world) = dataset::world_truth(cfg)? {
+        let frames =
+            (0..world.truth_frames()).into_par_iter().map(|i| world.truth_frame(i)).collect::<Result<Vec<_>, _>>()?;
+        return Ok(("reprojection", eval_reprojection(map, layers, &frames)?));
     }
     let source = dataset::open(cfg)?;
     let set = dataset::label_set(cfg)?.ok_or_else(|| anyhow!("traversability evaluation needs a `label_set`"))?;

@@ -9,7 +9,7 @@ mod reprojection;
 mod voxel;
 
 pub use binary::{BinaryIou, IouRow};
-pub use dataset_table::{synthetic_voxel_table, traversability_table};
+pub use dataset_table::{traversability_table, voxel_table};
 pub use occupancy::{
     eval_occupancy, eval_occupancy_map, eval_occupancy_octree, run_occupancy_cli, ClassMetrics, OccupancyEvaluation,
 };

@@ -8,7 +8,7 @@
 use anyhow::{anyhow, Result};
 use mlmap_core::TRAVERSABILITY;
 use mlmap_core::{Map, Scan};
-use mlmap_sim::{CameraFrame, NO_SURFACE};
+use mlmap_datasets::TruthFrame;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -65,36 +65,41 @@ fn merge(a: Vec<BinaryIou>, b: Vec<BinaryIou>) -> Vec<BinaryIou> {
     a.iter().zip(&b).map(|(x, y)| x.merge(y)).collect()
 }
 
-/// Reprojection of camera frames (depth, intrinsics, pose, network and true labels).
-pub fn eval_reprojection(map: &Map, names: &[&str], frames: &[CameraFrame]) -> Result<TraversabilityTable> {
+/// Reprojection of camera frames: every pixel with depth, a true traversability
+/// and a segmentation call (`frame.traversability`, `segmentation`: > 0.5 is traversable).
+pub fn eval_reprojection(map: &Map, names: &[&str], frames: &[TruthFrame]) -> Result<TraversabilityTable> {
     let judge = Judge::new(map, names)?;
     let k = names.len() + 1;
     let tallies = frames
         .par_iter()
-        .map(|f| {
+        .map(|TruthFrame { frame: f, segmentation }| -> Result<Vec<BinaryIou>> {
+            let truth = f
+                .traversability
+                .as_deref()
+                .ok_or_else(|| anyhow!("{}: reprojection needs the true traversability", f.image_path.display()))?;
             let mut t = vec![BinaryIou::default(); k];
             let mut calls = Vec::new();
             for v in 0..f.height {
                 for u in 0..f.width {
                     let i = v * f.width + u;
-                    let (d, gt, seg) = (f.depth[i] as f64, f.truth_traversable[i], f.pred_traversable[i]);
-                    if d <= 0.0 || gt == NO_SURFACE || seg == NO_SURFACE {
+                    let (d, gt, seg) = (f.depth[i] as f64, truth[i], segmentation[i]);
+                    if d <= 0.0 || gt.is_nan() || seg.is_nan() {
                         continue;
                     }
                     let ray = [(u as f64 - f.cx) * d / f.fx, (v as f64 - f.cy) * d / f.fy, d];
-                    let w = f.pose.apply(ray);
+                    let w = f.camera_to_world.apply(ray);
                     if !judge.predict([w[0] as f32, w[1] as f32, w[2] as f32], &mut calls) {
                         continue;
                     }
-                    t[0].add(gt == 1, seg == 1);
+                    t[0].add(gt > 0.5, seg > 0.5);
                     for (j, &c) in calls.iter().enumerate() {
-                        t[j + 1].add(gt == 1, c);
+                        t[j + 1].add(gt > 0.5, c);
                     }
                 }
             }
-            t
+            Ok(t)
         })
-        .reduce(|| vec![BinaryIou::default(); k], merge);
+        .try_reduce(|| vec![BinaryIou::default(); k], |a, b| Ok(merge(a, b)))?;
     Ok(judge.table(tallies, names))
 }
 

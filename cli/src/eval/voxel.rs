@@ -1,5 +1,5 @@
-//! Voxel IoU against a ground-truth grid (the synthetic world's exact
-//! traversability, majority per cell), posterior variance, and the error of a
+//! Voxel IoU against a ground-truth grid (a world's exact traversability,
+//! majority per cell), posterior variance, and the error of a
 //! Gaussian layer against the true field.
 
 use mlmap_core::TRAVERSABILITY;
@@ -9,7 +9,7 @@ use anyhow::{anyhow, Result};
 use mlmap_core::{CellIndex, Map, Scan};
 use serde::Serialize;
 
-use mlmap_sim::SurfaceTruth;
+use mlmap_datasets::SurfaceSample;
 
 use super::binary::{BinaryIou, IouRow};
 
@@ -22,20 +22,20 @@ pub struct CellTruth {
     pub field_n: u32,
 }
 
-/// Exact traversability and friction per map cell, from dense surface samples.
-pub fn cell_truth(samples: &[([f32; 3], SurfaceTruth)], map: &Map) -> HashMap<CellIndex, CellTruth> {
+/// Exact traversability and the true field per map cell, from dense surface samples.
+pub fn cell_truth(samples: &[SurfaceSample], map: &Map) -> HashMap<CellIndex, CellTruth> {
     let geo = map.geometry();
     let mut truth: HashMap<CellIndex, CellTruth> = HashMap::new();
-    for &(p, t) in samples {
-        let Ok(c) = geo.cell_of_f32(p) else { continue };
+    for t in samples {
+        let Ok(c) = geo.cell_of_f32(t.point) else { continue };
         let e = truth.entry(c).or_default();
         if t.traversable {
             e.traversable += 1;
         } else {
             e.untraversable += 1;
         }
-        if t.friction.is_finite() {
-            e.field_sum += t.friction as f64;
+        if t.field.is_finite() {
+            e.field_sum += t.field as f64;
             e.field_n += 1;
         }
     }

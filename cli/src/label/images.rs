@@ -35,9 +35,9 @@ pub(super) fn binary_grid(trav: &TraversabilityMap) -> GridLayer {
 
 /// The RGB image with the labels blended in: green traversable, red untraversable.
 pub(super) fn overlay(c: &CameraFrame, labels: &[u8]) -> RgbImage {
-    RgbImage::from_fn(c.width as u32, c.height as u32, |u, v| {
-        let i = v as usize * c.width + u as usize;
-        let rgb = [c.rgb[3 * i], c.rgb[3 * i + 1], c.rgb[3 * i + 2]];
+    RgbImage::from_fn(c.rgbd.width as u32, c.rgbd.height as u32, |u, v| {
+        let i = v as usize * c.rgbd.width + u as usize;
+        let rgb = [c.rgbd.rgb[3 * i], c.rgbd.rgb[3 * i + 1], c.rgbd.rgb[3 * i + 2]];
         let tint = match labels[i] {
             TRAVERSABLE => Some([0u8, 255, 0]),
             UNTRAVERSABLE => Some([255, 0, 0]),
@@ -54,8 +54,8 @@ pub(super) fn overlay(c: &CameraFrame, labels: &[u8]) -> RgbImage {
 /// "traversable" yellow, false "untraversable" magenta, unknown label where
 /// the truth is known blue, no truth black.
 pub(super) fn error_image(c: &CameraFrame, labels: &[u8]) -> RgbImage {
-    RgbImage::from_fn(c.width as u32, c.height as u32, |u, v| {
-        let i = v as usize * c.width + u as usize;
+    RgbImage::from_fn(c.rgbd.width as u32, c.rgbd.height as u32, |u, v| {
+        let i = v as usize * c.rgbd.width + u as usize;
         match (labels[i], c.truth_traversable[i]) {
             (TRAVERSABLE, 1) => Rgb([0, 110, 0]),
             (UNTRAVERSABLE, 0) => Rgb([110, 0, 0]),

@@ -104,8 +104,9 @@ pub(super) fn label_frame(
     set: &LabelSet,
     ceiling: Option<f64>,
 ) -> Result<[Vec<u8>; 3]> {
-    let depth = DepthImage::new(camera.width, camera.height, &camera.depth)?;
-    let intrinsics = CameraIntrinsics { fx: camera.fx, fy: camera.fy, cx: camera.cx, cy: camera.cy };
+    let depth = DepthImage::new(camera.rgbd.width, camera.rgbd.height, &camera.rgbd.depth)?;
+    let intrinsics =
+        CameraIntrinsics { fx: camera.rgbd.fx, fy: camera.rgbd.fy, cx: camera.rgbd.cx, cy: camera.rgbd.cy };
     let mut geometric = project_traversability(&fused.trav, &depth, &intrinsics, camera_pose, &lc.projection)?;
     if let Some(ceiling) = ceiling {
         above_ceiling_untraversable(&mut geometric, camera, camera_pose, ceiling);
@@ -143,12 +144,16 @@ pub(super) fn above_ceiling_untraversable(
     ceiling: f64,
 ) {
     for (i, label) in labels.iter_mut().enumerate() {
-        let d = camera.depth[i] as f64;
+        let d = camera.rgbd.depth[i] as f64;
         if !d.is_finite() || d <= 0.0 {
             continue;
         }
-        let (u, v) = ((i % camera.width) as f64, (i / camera.width) as f64);
-        let p = camera_pose.apply([(u - camera.cx) / camera.fx * d, (v - camera.cy) / camera.fy * d, d]);
+        let (u, v) = ((i % camera.rgbd.width) as f64, (i / camera.rgbd.width) as f64);
+        let p = camera_pose.apply([
+            (u - camera.rgbd.cx) / camera.rgbd.fx * d,
+            (v - camera.rgbd.cy) / camera.rgbd.fy * d,
+            d,
+        ]);
         if p[2] > ceiling {
             *label = UNTRAVERSABLE;
         }
@@ -247,7 +252,7 @@ pub(super) fn run_synthetic(cfg: &RawConfig, lc: &LabelingConfig, options: &Labe
             .into_par_iter()
             .map(|t| {
                 let c = &cameras[t];
-                let (w, h_px) = (c.width as u32, c.height as u32);
+                let (w, h_px) = (c.rgbd.width as u32, c.rgbd.height as u32);
                 let main = &exact_run.labels[t][h];
                 let files = [
                     format!("labels/{t:06}.png"),
