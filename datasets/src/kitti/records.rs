@@ -26,7 +26,7 @@ pub(crate) fn velodyne_point_count(path: &Path, size: u64) -> Result<usize, Data
     if size == 0 {
         return Err(DatasetError::EmptyFile { path: path.to_path_buf() });
     }
-    if size % VELODYNE_RECORD != 0 {
+    if !size.is_multiple_of(VELODYNE_RECORD) {
         return Err(DatasetError::SizeNotMultiple {
             path: path.to_path_buf(),
             what: "velodyne scan",
