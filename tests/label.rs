@@ -111,10 +111,8 @@ fn drift_is_seeded_grows_and_vanishes_without_noise() {
     assert_ne!(a, other);
     let none = DriftModel { translation_per_m: 0.0, yaw_per_m: 0.0, tilt_per_m: 0.0, ..DriftModel::default() };
     for (e, x) in estimated_poses(&exact, &none).iter().zip(&exact) {
-        for r in 0..3 {
-            for c in 0..4 {
-                assert!((e.m[r][c] - x.m[r][c]).abs() < 1e-9);
-            }
+        for (a, b) in e.to_row_major().iter().zip(x.to_row_major()) {
+            assert!((a - b).abs() < 1e-9);
         }
     }
 }

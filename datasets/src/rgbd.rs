@@ -298,7 +298,7 @@ pub fn read_poses(path: &Path) -> Result<Vec<Transform>, DatasetError> {
 pub fn write_poses(path: &Path, poses: &[Transform]) -> Result<(), DatasetError> {
     let mut text = String::new();
     for p in poses {
-        let values: Vec<String> = p.m.iter().flatten().map(|v| format!("{v:?}")).collect();
+        let values: Vec<String> = p.to_row_major().iter().map(|v| format!("{v:?}")).collect();
         text.push_str(&values.join(" "));
         text.push('\n');
     }

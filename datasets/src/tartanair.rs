@@ -94,7 +94,7 @@ pub struct TartanAir {
 
 /// Optical axes → NED body axes: `x_ned = z_opt`, `y_ned = x_opt`, `z_ned = y_opt`.
 pub const OPTICAL_TO_NED: Transform =
-    Transform { m: [[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]] };
+    Transform::from_rows([[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]]);
 
 impl TartanAir {
     /// Opens a trajectory folder; the number of frames is the number of lines of `pose_left.txt`.

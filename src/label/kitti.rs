@@ -40,7 +40,7 @@ pub(super) fn majority(counts: &[[u32; 2]]) -> Vec<u8> {
 /// KITTI poses live in the first camera's frame (x right, y down, z forward);
 /// the elevation map needs z up: `(x, y, z)_up = (z, −x, −y)_camera`.
 pub(super) const KITTI_Z_UP: Transform =
-    Transform { m: [[0.0, 0.0, 1.0, 0.0], [-1.0, 0.0, 0.0, 0.0], [0.0, -1.0, 0.0, 0.0]] };
+    Transform::from_rows([[0.0, 0.0, 1.0, 0.0], [-1.0, 0.0, 0.0, 0.0], [0.0, -1.0, 0.0, 0.0]]);
 
 pub(super) fn run_kitti(cfg: &RawConfig, lc: &LabelingConfig, out: &Path) -> Result<Value> {
     let source = dataset::open(cfg)?;

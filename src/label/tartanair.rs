@@ -5,7 +5,7 @@ use super::*;
 
 /// TartanAir's NED world (z down) → the z-up frame of the elevation map: `(x, −y, −z)`.
 pub(super) const NED_TO_Z_UP: Transform =
-    Transform { m: [[1.0, 0.0, 0.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0]] };
+    Transform::from_rows([[1.0, 0.0, 0.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0]]);
 
 /// TartanAir folder (`format: tartanair`, `dir`, optional `fx fy cx cy`): one global
 /// elevation map from every frame's depth points, the TartanAir config, labels projected

@@ -50,15 +50,6 @@ struct PixelRay {
     axial: f64,
 }
 
-fn rotate(pose: &Transform, v: [f64; 3]) -> [f64; 3] {
-    let m = &pose.m;
-    [
-        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
-        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
-        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
-    ]
-}
-
 /// Unit direction of pixel `(u, v)` in the optical frame.
 fn pixel_ray(config: &CameraConfig, u: usize, v: usize) -> [f64; 3] {
     let x = (u as f64 - config.cx) / config.fx;
@@ -82,7 +73,7 @@ pub(crate) fn render(
         .with_min_len(64)
         .map(|i| {
             let optical = pixel_ray(config, i % w, i / w);
-            let d = rotate(pose, optical);
+            let d = pose.rotate(optical);
             let hit = scene.cast(origin, d, config.max_depth / optical[2]);
             let seen = hit.map(|hit| (hit, scene.truth_of(hit.surface, hit.point)));
             PixelRay { seen, direction: d, axial: optical[2] }

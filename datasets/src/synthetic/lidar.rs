@@ -47,15 +47,6 @@ fn ray_directions(config: &LidarConfig) -> Vec<[f64; 3]> {
         .collect()
 }
 
-fn rotate(pose: &Transform, v: [f64; 3]) -> [f64; 3] {
-    let m = &pose.m;
-    [
-        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
-        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
-        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
-    ]
-}
-
 pub(crate) fn render(
     scene: &Scene,
     config: &LidarConfig,
@@ -65,11 +56,8 @@ pub(crate) fn render(
 ) -> LidarFrame {
     let directions = ray_directions(config);
     let origin = pose.translation();
-    let hits: Vec<_> = directions
-        .par_iter()
-        .with_min_len(64)
-        .map(|&d| scene.cast(origin, rotate(pose, d), config.max_range))
-        .collect();
+    let hits: Vec<_> =
+        directions.par_iter().with_min_len(64).map(|&d| scene.cast(origin, pose.rotate(d), config.max_range)).collect();
 
     let mut cells = vec![None; hits.len()];
     let mut returns = Vec::new();

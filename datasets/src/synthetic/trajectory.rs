@@ -3,6 +3,7 @@
 //! robot's trajectory, and poses sampled evenly along them by arc length.
 
 use mlmap_core::Transform;
+use nalgebra::Matrix3;
 
 /// Points along the centripetal Catmull–Rom curve through `control`, about
 /// `spacing` apart (the ends are extended by mirroring).
@@ -81,25 +82,19 @@ pub(crate) fn sample_by_arc_length(polyline: &[[f64; 2]], count: usize) -> Vec<(
 /// A level pose at `position` facing `yaw`: x forward, y left, z up.
 pub(crate) fn level_pose(position: [f64; 3], yaw: f64) -> Transform {
     let (c, s) = (yaw.cos(), yaw.sin());
-    Transform { m: [[c, -s, 0.0, position[0]], [s, c, 0.0, position[1]], [0.0, 0.0, 1.0, position[2]]] }
+    Transform::from_rows([[c, -s, 0.0, position[0]], [s, c, 0.0, position[1]], [0.0, 0.0, 1.0, position[2]]])
 }
 
 /// LiDAR frame → camera optical frame (x right, y down, z forward) for a camera
 /// at `offset` in the LiDAR frame, its axis tilted down by `pitch_down` (rad).
 pub(crate) fn camera_mount(offset: [f64; 3], pitch_down: f64) -> Transform {
-    // Columns: where the optical x, y, z axes point in the LiDAR frame before the tilt.
-    let optical = [[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]];
+    // Columns: where the optical x, y, z axes point in the LiDAR frame before
+    // the tilt (−y, −z, x); `new` takes rows.
+    let optical = Matrix3::new(0.0, 0.0, 1.0, -1.0, 0.0, 0.0, 0.0, -1.0, 0.0);
     // Tilting about the LiDAR y axis by +pitch turns forward (x) towards down (-z).
     let (c, s) = (pitch_down.cos(), pitch_down.sin());
-    let tilt = [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]];
-    let mut m = [[0.0; 4]; 3];
-    for (i, row) in m.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().take(3).enumerate() {
-            *v = (0..3).map(|k| tilt[i][k] * optical[k][j]).sum();
-        }
-        row[3] = offset[i];
-    }
-    Transform { m }
+    let tilt = Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c);
+    Transform::new(tilt * optical, offset.into())
 }
 
 #[cfg(test)]
@@ -128,12 +123,12 @@ mod tests {
     fn camera_looks_forward_and_slightly_down() {
         let mount = camera_mount([0.1, 0.0, -0.2], 10f64.to_radians());
         // The optical axis (z) in the LiDAR frame.
-        let axis = [mount.m[0][2], mount.m[1][2], mount.m[2][2]];
+        let axis = mount.rotation().column(2);
         assert!(axis[0] > 0.98 && axis[2] < -0.17 && axis[2] > -0.18);
         // Optical x is to the right (LiDAR -y), optical y points down-ish.
-        assert!((mount.m[1][0] + 1.0).abs() < 1e-12);
-        assert!(mount.m[2][1] < -0.98);
+        assert!((mount.rotation()[(1, 0)] + 1.0).abs() < 1e-12);
+        assert!(mount.rotation()[(2, 1)] < -0.98);
         let id = mount.compose(&mount.inverse());
-        assert!((id.m[0][0] - 1.0).abs() < 1e-12 && id.m[0][1].abs() < 1e-12);
+        assert!((id.rotation()[(0, 0)] - 1.0).abs() < 1e-12 && id.rotation()[(0, 1)].abs() < 1e-12);
     }
 }

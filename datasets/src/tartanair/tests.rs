@@ -50,11 +50,11 @@ fn tartanair_camera_to_world_is_pose_times_optical_to_ned() {
     let t = frame.camera_to_world;
     assert!(t.translation().iter().zip(&p[..3]).all(|(a, b)| (a - b).abs() < 1e-12), "{:?}", t.translation());
     let pose = Transform::from_translation_quaternion([p[0], p[1], p[2]], [p[3], p[4], p[5], p[6]]);
-    let column = |m: &Transform, j: usize| [m.m[0][j], m.m[1][j], m.m[2][j]];
+    let column = |m: &Transform, j: usize| m.rotation().column(j).into_owned();
     // Optical z (forward) → the pose's NED x axis; optical x (right) → NED y; optical y (down) → NED z.
     for (opt, ned) in [(2, 0), (0, 1), (1, 2)] {
         let (a, b) = (column(&t, opt), column(&pose, ned));
-        assert!(a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12), "optical {opt} → {a:?}, NED {ned} = {b:?}");
+        assert!((a - b).amax() < 1e-12, "optical {opt} → {a:?}, NED {ned} = {b:?}");
     }
     let scan = ScanSource::scan(&data, 0).unwrap();
     assert_eq!(scan.origin, t.translation());
