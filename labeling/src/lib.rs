@@ -69,7 +69,6 @@
 //! ```
 
 pub mod config;
-mod eigen;
 pub mod elevation_map;
 pub mod error;
 pub mod filters;

@@ -6,9 +6,9 @@
 //! point up. With fewer than 3 points, or points that do not span a plane
 //! (collinear or coincident), the normal is +z: no evidence of a slope.
 
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use serde::Deserialize;
 
-use crate::eigen::symmetric_eigen3;
 use crate::error::{require_positive, Result};
 use crate::filters::per_cell_with_scratch;
 use crate::grid::{GridGeometry, GridLayer};
@@ -34,6 +34,10 @@ pub const UP: [f64; 3] = [0.0, 0.0, 1.0];
 /// Second-smallest eigenvalue, relative to the largest, below which the points
 /// are taken as collinear. Far below any real cell spacing, far above rounding.
 const DEGENERATE_RATIO: f64 = 1e-10;
+
+/// QR sweeps allowed to the eigen-decomposition; a 3×3 matrix converges in a
+/// handful, and a bound keeps a pathological neighbourhood from hanging a run.
+const MAX_EIGEN_ITERATIONS: usize = 100;
 
 /// One unit normal per cell; `[NaN; 3]` where the elevation is unknown.
 #[derive(Clone, Debug, PartialEq)]
@@ -88,34 +92,32 @@ pub fn plane_normal(points: &[[f64; 3]]) -> [f64; 3] {
         return UP;
     }
     let n = points.len() as f64;
-    let mut mean = [0.0; 3];
-    for p in points {
-        for k in 0..3 {
-            mean[k] += p[k];
-        }
-    }
-    mean = mean.map(|m| m / n);
-    let mut cov = [[0.0; 3]; 3];
-    for p in points {
-        let d = [p[0] - mean[0], p[1] - mean[1], p[2] - mean[2]];
-        for i in 0..3 {
-            for j in i..3 {
-                cov[i][j] += d[i] * d[j];
-            }
-        }
-    }
-    let eigen = symmetric_eigen3(cov);
-    let largest = eigen.values[2];
-    if largest <= 0.0 || eigen.values[1] <= DEGENERATE_RATIO * largest {
+    let mean = points.iter().map(|p| Vector3::from(*p)).sum::<Vector3<f64>>() / n;
+    let cov: Matrix3<f64> = points
+        .iter()
+        .map(|p| {
+            let d = Vector3::from(*p) - mean;
+            d * d.transpose()
+        })
+        .sum();
+    let Some(eigen) = SymmetricEigen::try_new(cov, f64::EPSILON, MAX_EIGEN_ITERATIONS) else {
+        return UP;
+    };
+    // nalgebra leaves the eigenvalues unsorted.
+    let values = &eigen.eigenvalues;
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&i, &j| values[i].total_cmp(&values[j]));
+    let (middle, largest) = (values[order[1]], values[order[2]]);
+    if largest <= 0.0 || middle <= DEGENERATE_RATIO * largest {
         return UP;
     }
-    let v = eigen.vectors[0];
-    let norm = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let v = eigen.eigenvectors.column(order[0]);
+    let norm = v.norm();
     if !(norm > 0.0 && norm.is_finite()) {
         return UP;
     }
     let sign = if v[2] < 0.0 { -1.0 } else { 1.0 };
-    v.map(|c| sign * c / norm)
+    v.map(|c| sign * c / norm).into()
 }
 
 #[cfg(test)]
