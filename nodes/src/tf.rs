@@ -9,6 +9,7 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use mlmap_core::Transform;
+use nalgebra::{Quaternion, UnitQuaternion, Vector4};
 use thiserror::Error;
 
 use crate::msg::geometry_msgs::TransformStamped;
@@ -185,11 +186,13 @@ impl TfTree {
 fn interpolate(a: &Sample, b: &Sample, time: i64) -> Sample {
     let w = (time - a.stamp) as f64 / (b.stamp - a.stamp) as f64;
     let t = [0, 1, 2].map(|i| a.t[i] + w * (b.t[i] - a.t[i]));
-    // Normalised lerp on the short arc: close to slerp for nearby samples.
-    let dot: f64 = (0..4).map(|i| a.q[i] * b.q[i]).sum();
-    let sign = if dot < 0.0 { -1.0 } else { 1.0 };
-    let q = [0, 1, 2, 3].map(|i| a.q[i] * (1.0 - w) + sign * b.q[i] * w);
-    Sample { stamp: time, t, q }
+    let unit = |q: [f64; 4]| UnitQuaternion::from_quaternion(Quaternion::from(Vector4::from(q)));
+    let (qa, qb) = (unit(a.q), unit(b.q));
+    // Slerp turns at a constant rate (tf2's rule), on the short arc as q and −q
+    // are the same rotation; it gives up only where the two orientations
+    // coincide to rounding, and then either sample's will do.
+    let q = qa.try_slerp(&qb, w, f64::EPSILON).unwrap_or(qa);
+    Sample { stamp: time, t, q: q.coords.into() }
 }
 
 /// A TF listener subscribed to `/tf` and `/tf_static`.
@@ -303,5 +306,31 @@ mod tests {
         // Inside the samples: the nearest within the tolerance, else interpolated.
         assert_eq!(tree.lookup("map", "base", 19_950 * ms, 100 * ms, false).unwrap().translation(), [3.0, 4.0, 0.0]);
         assert_eq!(tree.lookup("map", "base", 15_000 * ms, 100 * ms, false).unwrap().translation(), [2.0, 2.0, 0.0]);
+    }
+
+    /// Between 0° and 90° about z, the rotation turns at a constant rate:
+    /// 45° half-way and 22.5° a quarter of the way (a normalised lerp gives 21.6°).
+    #[test]
+    fn interpolation_is_slerp() {
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let mut tree = TfTree::default();
+        tree.add(&tf("odom", "base", 10, [0.0; 3], ID), false);
+        tree.add(&tf("odom", "base", 14, [0.0; 3], [0.0, 0.0, h, h]), false);
+        let ms = 1_000_000;
+        for (at, degrees) in [(12_000 * ms, 45.0f64), (11_000 * ms, 22.5)] {
+            let t = tree.lookup("odom", "base", at, 0, false).unwrap();
+            let angle = Transform::IDENTITY.rotation_angle_to(&t);
+            assert!((angle - degrees.to_radians()).abs() < 1e-12, "{} vs {degrees}", angle.to_degrees());
+            let p = t.apply([1.0, 0.0, 0.0]);
+            let (c, s) = (degrees.to_radians().cos(), degrees.to_radians().sin());
+            assert!((p[0] - c).abs() < 1e-12 && (p[1] - s).abs() < 1e-12 && p[2].abs() < 1e-12, "{p:?}");
+        }
+        // The same rotation written as −q: the short arc, not a full turn round.
+        let a = Sample { stamp: 0, t: [0.0; 3], q: [0.0, 0.0, h, h] };
+        let b = Sample { stamp: 2, t: [0.0; 3], q: [0.0, 0.0, -h, -h] };
+        let mid = interpolate(&a, &b, 1);
+        let q = Transform::from_translation_quaternion([0.0; 3], mid.q);
+        let quarter = Transform::from_translation_quaternion([0.0; 3], a.q);
+        assert!(quarter.rotation_angle_to(&q) < 1e-7, "{:?}", mid.q);
     }
 }
