@@ -1,5 +1,7 @@
 //! Seeded dead-reckoning drift: the "estimated poses" of the labelling table.
 
+use nalgebra::Rotation3;
+
 #[allow(unused_imports)]
 use super::*;
 
@@ -35,23 +37,7 @@ pub(super) fn normal(seed: u64, stream: u64, frame: u64) -> f64 {
 
 /// `[R | t]` with `R = Rz(yaw) · Ry(pitch) · Rx(roll)`.
 pub(super) fn rigid(t: [f64; 3], roll: f64, pitch: f64, yaw: f64) -> Transform {
-    let (sr, cr) = roll.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let (sy, cy) = yaw.sin_cos();
-    Transform::from_row_major(&[
-        cy * cp,
-        cy * sp * sr - sy * cr,
-        cy * sp * cr + sy * sr,
-        t[0],
-        sy * cp,
-        sy * sp * sr + cy * cr,
-        sy * sp * cr - cy * sr,
-        t[1],
-        -sp,
-        cp * sr,
-        cp * cr,
-        t[2],
-    ])
+    Transform::new(*Rotation3::from_euler_angles(roll, pitch, yaw).matrix(), t.into())
 }
 
 /// The exact poses corrupted by the drift model (see [`DriftModel`]); the first pose stays exact.
