@@ -164,21 +164,31 @@ fn label_folder(cfg: &RawConfig, key: &str) -> Option<String> {
     cfg.get(key).and_then(|v| v.as_str()).map(|s| s.trim_end_matches('/').to_string())
 }
 
+/// A TartanAir folder's intrinsics (`fx fy cx cy`, else TartanAir's) and label
+/// folders from the configuration; depth range and stride at their defaults.
+pub fn tartanair_camera(cfg: &RawConfig) -> TartanAirOptions {
+    let d = TartanAirOptions::default();
+    TartanAirOptions {
+        fx: cfg.f64_or("fx", d.fx),
+        fy: cfg.f64_or("fy", d.fy),
+        cx: cfg.f64_or("cx", d.cx),
+        cy: cfg.f64_or("cy", d.cy),
+        semantic_folder: label_folder(cfg, "semantic_img_folder"),
+        traversability_folder: label_folder(cfg, "traversability_img_folder"),
+        ..d
+    }
+}
+
 /// Opens a camera dataset (`tartanair`, `rgbd`, the `synthetic` world's camera); `None` for other formats.
 pub fn open_camera(cfg: &RawConfig) -> Result<Option<Box<dyn CameraSource>>> {
     let fmt = format(cfg)?;
     Ok(match fmt.as_str() {
         "tartanair" => {
-            let d = TartanAirOptions::default();
+            let camera = tartanair_camera(cfg);
             let options = TartanAirOptions {
-                fx: cfg.f64_or("fx", d.fx),
-                fy: cfg.f64_or("fy", d.fy),
-                cx: cfg.f64_or("cx", d.cx),
-                cy: cfg.f64_or("cy", d.cy),
-                max_depth: cfg.f64_or("max_range", d.max_depth as f64).max(0.0) as f32,
+                max_depth: cfg.f64_or("max_range", camera.max_depth as f64).max(0.0) as f32,
                 stride: stride(cfg)?,
-                semantic_folder: label_folder(cfg, "semantic_img_folder"),
-                traversability_folder: label_folder(cfg, "traversability_img_folder"),
+                ..camera
             };
             Some(Box::new(TartanAir::open(dir(cfg)?, options)?))
         }

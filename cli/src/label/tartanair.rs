@@ -13,15 +13,8 @@ pub(super) const NED_TO_Z_UP: Transform =
 pub(super) fn run_tartanair(cfg: &RawConfig, lc: &LabelingConfig, options: &LabelOptions, out: &Path) -> Result<Value> {
     use mlmap_datasets::{TartanAir, TartanAirOptions};
     let dir = cfg.path("dir").ok_or_else(|| anyhow!("a TartanAir dataset needs `dir`"))?;
-    let d = TartanAirOptions::default();
-    let ta_options = TartanAirOptions {
-        fx: cfg.f64_or("fx", d.fx),
-        fy: cfg.f64_or("fy", d.fy),
-        cx: cfg.f64_or("cx", d.cx),
-        cy: cfg.f64_or("cy", d.cy),
-        traversability_folder: cfg.get("traversability_img_folder").and_then(|v| v.as_str()).map(str::to_string),
-        ..d
-    };
+    // Labelling needs no semantic labels, only the traversability truth to score against.
+    let ta_options = TartanAirOptions { semantic_folder: None, ..mlmap::dataset::tartanair_camera(cfg) };
     let intrinsics = CameraIntrinsics { fx: ta_options.fx, fy: ta_options.fy, cx: ta_options.cx, cy: ta_options.cy };
     let ta = TartanAir::open(&dir, ta_options)?;
     let n = ta.len();
