@@ -126,13 +126,7 @@ pub(crate) fn render(
     let observations: Vec<Observation> = seen
         .iter()
         .zip(&neighbours)
-        .map(|((_, hit, truth), (other_class, other_trav))| Observation {
-            point: hit.point,
-            range: hit.t,
-            truth: *truth,
-            other_class: *other_class,
-            other_traversability: *other_trav,
-        })
+        .map(|((_, hit, truth), neighbour)| Observation::of(hit, *truth, *neighbour))
         .collect();
     let predictions = network.predict(&observations, frame, Sensor::Camera);
 

@@ -101,13 +101,7 @@ pub(crate) fn render(
         .iter()
         .zip(&truth)
         .zip(&neighbours)
-        .map(|(((_, hit), truth), (other_class, other_trav))| Observation {
-            point: hit.point,
-            range: hit.t,
-            truth: *truth,
-            other_class: *other_class,
-            other_traversability: *other_trav,
-        })
+        .map(|(((_, hit), truth), neighbour)| Observation::of(hit, *truth, *neighbour))
         .collect();
     let predictions = network.predict(&observations, frame, Sensor::Lidar);
 

@@ -24,6 +24,7 @@ use rayon::prelude::*;
 use super::classes::{class_is_traversable, confusable_with, difficulty, SurfaceTruth};
 use super::config::NetworkConfig;
 use super::hash::{combine, gaussian, key, unit, value_noise3, Stream};
+use super::scene::Hit;
 
 /// One point as the network sees it.
 #[derive(Clone, Copy, Debug)]
@@ -39,6 +40,18 @@ pub(crate) struct Observation {
     /// Distance to the nearest observed point of opposite traversability within
     /// the boundary width.
     pub other_traversability: Option<f64>,
+}
+
+impl Observation {
+    /// A ray hit with its truth and its nearest other-class and
+    /// opposite-traversability neighbours (`ObservedImage::neighbours`).
+    pub(crate) fn of(
+        hit: &Hit,
+        truth: SurfaceTruth,
+        (other_class, other_traversability): (Option<(u32, f64)>, Option<f64>),
+    ) -> Self {
+        Observation { point: hit.point, range: hit.t, truth, other_class, other_traversability }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
