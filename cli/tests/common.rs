@@ -15,7 +15,7 @@ pub fn shared_data(sub: &str) -> Option<PathBuf> {
     if p.exists() {
         Some(p)
     } else {
-        eprintln!("skipping: shared data not found at {}", p.display());
+        mlmap::core::testing::skip(&format!("shared data not found at {}", p.display()));
         None
     }
 }

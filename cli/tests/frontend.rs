@@ -35,7 +35,7 @@ fn runtime_available(test: &str) -> bool {
     match mlmap::frontend::runtime::locate_library() {
         Ok(_) => true,
         Err(e) => {
-            eprintln!("SKIPPED {test}: {e}");
+            mlmap::core::testing::skip(&format!("{test}: {e}"));
             false
         }
     }

@@ -16,7 +16,7 @@ fn data() -> Option<PathBuf> {
     if d.join("sim_structured/map.bt").is_file() {
         Some(d)
     } else {
-        eprintln!("skipping: shared data not found at {}", d.display());
+        mlmap::core::testing::skip(&format!("shared data not found at {}", d.display()));
         None
     }
 }
@@ -47,7 +47,7 @@ fn tool(name: &str) -> bool {
     let found =
         Command::new("sh").arg("-c").arg(format!("command -v {name}")).output().is_ok_and(|o| o.status.success());
     if !found {
-        eprintln!("skipping the {name} check: octomap-tools is not installed");
+        mlmap::core::testing::skip(&format!("the {name} check: octomap-tools is not installed"));
     }
     found
 }

@@ -32,6 +32,7 @@ pub mod prepare;
 pub mod radix;
 pub mod rng;
 pub mod scan;
+pub mod testing;
 pub mod transform;
 pub mod voxel;
 

@@ -9,7 +9,7 @@ pub(crate) fn shared_data() -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir)
     } else {
-        eprintln!("skipping: shared data not found at {}", dir.display());
+        mlmap_core::testing::skip(&format!("shared data not found at {}", dir.display()));
         None
     }
 }

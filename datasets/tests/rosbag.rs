@@ -9,7 +9,7 @@ use mlmap_datasets::ScanSource;
 fn shared(rel: &str) -> Option<PathBuf> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data").join(rel);
     if !p.exists() {
-        eprintln!("SKIPPED: {} is absent", p.display());
+        mlmap_core::testing::skip(&format!("{} is absent", p.display()));
     }
     p.exists().then_some(p)
 }

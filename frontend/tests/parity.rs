@@ -38,10 +38,10 @@ fn rust_labels_match_python_onnxruntime() {
     let root = common::repo_root();
     let python = root.join(".venv").join("bin").join("python");
     if !python.exists() {
-        eprintln!(
-            "SKIPPED rust_labels_match_python_onnxruntime: {} does not exist (run scripts/setup.sh)",
+        mlmap_core::testing::skip(&format!(
+            "rust_labels_match_python_onnxruntime: {} does not exist (run scripts/setup.sh)",
             python.display()
-        );
+        ));
         return;
     }
     if !common::runtime_available("rust_labels_match_python_onnxruntime") {
@@ -72,7 +72,9 @@ fn rust_labels_match_python_onnxruntime() {
         .status()
         .expect("run python");
     if !status.success() {
-        eprintln!("SKIPPED rust_labels_match_python_onnxruntime: the Python onnxruntime script failed ({status})");
+        mlmap_core::testing::skip(&format!(
+            "rust_labels_match_python_onnxruntime: the Python onnxruntime script failed ({status})"
+        ));
         return;
     }
     let py_labels = std::fs::read(&labels_file).unwrap();

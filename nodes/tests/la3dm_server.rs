@@ -14,7 +14,9 @@ use mlmap_nodes::msg::visualization_msgs::MarkerArray;
 fn bag_into_server_matches_offline_counts() {
     let Some(_guard) = master_or_skip("bag_into_server_matches_offline_counts") else { return };
     let Some(dir) = shared_data("la3dm-sim/sim_structured") else {
-        eprintln!("SKIPPED bag_into_server_matches_offline_counts: ../shared/data/la3dm-sim/sim_structured is absent");
+        mlmap_core::testing::skip(
+            "bag_into_server_matches_offline_counts: ../shared/data/la3dm-sim/sim_structured is absent",
+        );
         return;
     };
     let node = "/test_la3dm_server";

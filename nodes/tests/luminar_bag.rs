@@ -23,7 +23,7 @@ for _, msg, _ in rosbag.Bag(sys.argv[1]).read_messages(topics=["/luminar_pointcl
 #[test]
 fn luminar_clouds_decode_like_rospy() {
     let Some(bag) = common::shared_data("rosbag/luminar_pointcloud2.bag") else {
-        eprintln!("SKIPPED luminar_clouds_decode_like_rospy: ../shared/data/rosbag is absent");
+        mlmap_core::testing::skip("luminar_clouds_decode_like_rospy: ../shared/data/rosbag is absent");
         return;
     };
     let mut ours = Vec::new();
@@ -56,7 +56,7 @@ fn luminar_clouds_decode_like_rospy() {
     let out = match Command::new("/usr/bin/python3").args(["-c", REFERENCE, bag.to_str().unwrap()]).output() {
         Ok(o) if o.status.success() => o,
         other => {
-            eprintln!("SKIPPED the rospy comparison of luminar_clouds_decode_like_rospy: {other:?}");
+            mlmap_core::testing::skip(&format!("the rospy comparison of luminar_clouds_decode_like_rospy: {other:?}"));
             return;
         }
     };

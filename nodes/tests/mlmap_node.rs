@@ -54,8 +54,8 @@ fn call_service(name: &str) -> String {
 fn play_semantickitti_into_node_and_save_the_offline_map() {
     let Some(_guard) = master_or_skip("play_semantickitti_into_node_and_save_the_offline_map") else { return };
     if shared_data("semantickitti/sequences/08").is_none() {
-        eprintln!(
-            "SKIPPED play_semantickitti_into_node_and_save_the_offline_map: ../shared/data/semantickitti is absent"
+        mlmap_core::testing::skip(
+            "play_semantickitti_into_node_and_save_the_offline_map: ../shared/data/semantickitti is absent",
         );
         return;
     }

@@ -28,8 +28,8 @@ fn coloured_share(png: &Path) -> f64 {
 fn rviz_shows_the_semantic_map() {
     let Some(_guard) = master_or_skip("rviz_shows_the_semantic_map") else { return };
     if !["xvfb-run", "rviz", "import", "roslaunch"].iter().all(|t| have(t)) {
-        eprintln!(
-            "SKIPPED rviz_shows_the_semantic_map: xvfb-run, rviz, import or roslaunch is missing (scripts/setup.sh)"
+        mlmap_core::testing::skip(
+            "rviz_shows_the_semantic_map: xvfb-run, rviz, import or roslaunch is missing (scripts/setup.sh)",
         );
         return;
     }
@@ -37,7 +37,9 @@ fn rviz_shows_the_semantic_map() {
     if !root.join(".build/ros/lib/mlmap/bgkoctomap_semantics_node").exists()
         || shared_data("la3dm-sim/sim_unstructured_annotated").is_none()
     {
-        eprintln!("SKIPPED rviz_shows_the_semantic_map: run scripts/setup.sh, and ../shared/data must be present");
+        mlmap_core::testing::skip(
+            "rviz_shows_the_semantic_map: run scripts/setup.sh, and ../shared/data must be present",
+        );
         return;
     }
     let out = root.join("target/rviz");

@@ -22,7 +22,7 @@ fn run_tool(tool: &str, args: &[&Path]) -> Option<Output> {
             Some(output)
         }
         Err(error) if error.kind() == std::io::ErrorKind::NotFound => {
-            eprintln!("skipping: {tool} is not installed (apt-get install octomap-tools)");
+            common::skip(&format!("{tool} is not installed (apt-get install octomap-tools)"));
             None
         }
         Err(error) => panic!("cannot run {tool}: {error}"),

@@ -10,7 +10,7 @@ fn tartan_dir() -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir)
     } else {
-        eprintln!("skipping: TartanAir data not found at {}", dir.display());
+        mlmap_core::testing::skip(&format!("TartanAir data not found at {}", dir.display()));
         None
     }
 }

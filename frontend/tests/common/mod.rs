@@ -20,7 +20,7 @@ pub fn runtime_available(test: &str) -> bool {
     match mlmap_frontend::runtime::locate_library() {
         Ok(_) => true,
         Err(e) => {
-            eprintln!("SKIPPED {test}: {e}");
+            mlmap_core::testing::skip(&format!("{test}: {e}"));
             false
         }
     }

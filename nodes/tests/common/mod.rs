@@ -27,10 +27,10 @@ pub fn master_or_skip(test: &str) -> Option<MutexGuard<'static, ()>> {
         .status()
         .is_ok_and(|s| s.success());
     if !ok {
-        eprintln!(
-            "SKIPPED {test}: no ROS master at {} (scripts/test.sh starts roscore; scripts/setup.sh installs ROS)",
+        mlmap_core::testing::skip(&format!(
+            "{test}: no ROS master at {} (scripts/test.sh starts roscore; scripts/setup.sh installs ROS)",
             std::env::var("ROS_MASTER_URI").unwrap_or_else(|_| "ROS_MASTER_URI (unset)".into())
-        );
+        ));
         return None;
     }
     static INIT: OnceLock<()> = OnceLock::new();

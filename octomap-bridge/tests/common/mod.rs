@@ -5,6 +5,16 @@ use std::path::{Path, PathBuf};
 
 use octomap_bridge::{ColorOcTree, Leaf, OcTree};
 
+/// Says why a test is skipped; with `MLMAP_REQUIRE_DATA=1` (set by `.ci/run`)
+/// fails instead. The rule of `mlmap_core::testing::skip`, which this crate
+/// may not depend on.
+pub fn skip(reason: &str) {
+    if std::env::var("MLMAP_REQUIRE_DATA").is_ok_and(|v| v == "1") {
+        panic!("MLMAP_REQUIRE_DATA=1 and this test would skip: {reason}");
+    }
+    eprintln!("SKIPPED {reason}");
+}
+
 /// A file of the shared la3dm simulation data, or `None` (with a message saying why the
 /// test is skipped) in a checkout without `../shared`.
 pub fn shared_la3dm_map(scene: &str) -> Option<PathBuf> {
@@ -12,7 +22,7 @@ pub fn shared_la3dm_map(scene: &str) -> Option<PathBuf> {
     if path.is_file() {
         Some(path)
     } else {
-        eprintln!("skipping: shared test data {} is absent (see ../shared/data/README.md)", path.display());
+        skip(&format!("shared test data {} is absent (see ../shared/data/README.md)", path.display()));
         None
     }
 }
