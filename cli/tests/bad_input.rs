@@ -69,11 +69,11 @@ fn coordinates_outside_the_key_range_are_an_error() {
 }
 
 #[test]
-fn scans_without_labels_are_rejected_by_a_semantic_layer() {
+fn scans_without_labels_are_rejected_by_a_semantic_only_map() {
     let Some(mut map) = toy_map() else { return };
     let scan = Scan::in_map_frame(vec![[1.0, 1.0, 0.2]], [0.0; 3]);
     let err = map.insert(&scan).unwrap_err().to_string();
-    assert!(err.contains("needs per-point labels"), "{err}");
+    assert!(err.contains("no layer can use it") && err.contains("no per-point labels"), "{err}");
 }
 
 #[test]

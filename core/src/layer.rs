@@ -170,6 +170,9 @@ pub struct UpdateContext<'a> {
     /// Views of the layers named by [`Layer::reads`], in that order, already
     /// updated with this scan.
     pub inputs: Vec<LayerView<'a>>,
+    /// Per input, whether it took this scan (see [`Layer::skips`]); an input
+    /// that did not holds no evidence of this scan to read.
+    pub fresh: Vec<bool>,
 }
 
 /// A map layer plugin.
@@ -186,7 +189,13 @@ pub trait Layer: Send + Sync {
     fn cell_kind(&self) -> CellKind;
     /// `f32` statistics per cell.
     fn channels(&self) -> usize;
-    /// Rejects a scan this layer cannot use, before any layer changes.
+    /// Why this scan carries no evidence for this layer (`None`: it does). A
+    /// skipped layer is left alone; `fresh[k]` says whether the k-th layer of
+    /// [`Layer::reads`] takes the scan. By default every scan is used.
+    fn skips(&self, _scan: &PreparedScan, _fresh: &[bool]) -> Option<String> {
+        None
+    }
+    /// Rejects a scan this layer takes but cannot use, before any layer changes.
     fn check(&self, scan: &PreparedScan, compat: Compat) -> Result<()>;
     /// Says what this scan adds to the layer: its training points and their
     /// evidence, through `folds` (the map folds them into the layer's grid).

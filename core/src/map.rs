@@ -42,6 +42,8 @@ pub struct InsertReport {
     pub layers: Vec<LayerReport>,
     /// The folds run, in order.
     pub folds: Vec<FoldReport>,
+    /// Blocks any fold reached (where cells may have changed), in key order.
+    pub touched: Vec<BlockKey>,
 }
 
 /// What one layer did with a scan.
@@ -52,6 +54,9 @@ pub struct LayerReport {
     pub pairs: usize,
     /// Wall time of the layer's update (its evidence; the folds are timed apart).
     pub ms: f64,
+    /// Why the layer did not take the scan (see [`Layer::skips`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skipped: Option<String>,
 }
 
 /// One pass of the kernel over a set of points, for one or more layers.
@@ -275,11 +280,27 @@ impl Map {
         self.insert_prepared(&prepared)
     }
 
-    /// Folds an already prepared scan into every layer.
+    /// Folds an already prepared scan into the layers that can use it (see
+    /// [`Layer::skips`]); a scan no layer can use is an error. On error the map is unchanged.
     pub fn insert_prepared(&mut self, prepared: &PreparedScan) -> Result<InsertReport> {
         let compat = self.params.compat();
-        for l in &self.layers {
-            l.check(prepared, compat)?;
+        let skipped = self.skipped_layers(prepared);
+        if skipped.iter().all(Option::is_some) {
+            let why: Vec<String> = self
+                .layers
+                .iter()
+                .zip(&skipped)
+                .map(|(l, s)| format!("layer `{}`: {}", l.name(), s.as_deref().unwrap_or_default()))
+                .collect();
+            return Err(MapError::BadScan {
+                scan: prepared.sequence,
+                reason: format!("no layer can use it ({})", why.join("; ")),
+            });
+        }
+        for (l, s) in self.layers.iter().zip(&skipped) {
+            if s.is_none() {
+                l.check(prepared, compat)?;
+            }
         }
         let mut report = InsertReport {
             sequence: prepared.sequence,
@@ -289,15 +310,17 @@ impl Map {
             layers: self
                 .layers
                 .iter()
-                .map(|l| LayerReport { name: l.name().to_string(), ..Default::default() })
+                .zip(&skipped)
+                .map(|(l, s)| LayerReport { name: l.name().to_string(), skipped: s.clone(), ..Default::default() })
                 .collect(),
             folds: Vec::new(),
+            touched: Vec::new(),
         };
         let mut plans = PlanCache::default();
         let mut pending: Vec<(usize, FoldRequest)> = Vec::new();
         for level in 0..self.schedule.levels {
             // Every layer of a level reads only lower levels, which are folded.
-            for i in (0..self.layers.len()).filter(|&i| self.schedule.level[i] == level) {
+            for i in (0..self.layers.len()).filter(|&i| self.schedule.level[i] == level && skipped[i].is_none()) {
                 let layer = &*self.layers[i];
                 let inputs = self.schedule.reads[i]
                     .iter()
@@ -314,6 +337,7 @@ impl Map {
                     prepare: &self.params.prepare,
                     seed: self.params.seed,
                     inputs,
+                    fresh: self.schedule.reads[i].iter().map(|&j| skipped[j].is_none()).collect(),
                 };
                 let start = std::time::Instant::now();
                 let mut folds = Folds::default();
@@ -328,8 +352,21 @@ impl Map {
             pending = later;
             self.run_folds(&now, &mut plans, &mut report);
         }
+        report.touched.sort_unstable();
+        report.touched.dedup();
         self.scans += 1;
         Ok(report)
+    }
+
+    /// Per layer, in update order, why it does not take this scan.
+    fn skipped_layers(&self, prepared: &PreparedScan) -> Vec<Option<String>> {
+        let mut skipped: Vec<Option<String>> = Vec::with_capacity(self.layers.len());
+        for (i, layer) in self.layers.iter().enumerate() {
+            // Layers are in dependency order, so what a layer reads is decided already.
+            let fresh: Vec<bool> = self.schedule.reads[i].iter().map(|&j| skipped[j].is_none()).collect();
+            skipped.push(layer.skips(prepared, &fresh));
+        }
+        skipped
     }
 
     /// Runs `requests` `(layer, request)`, in groups that share a pass.
@@ -354,6 +391,7 @@ impl Map {
                 })
                 .collect();
             let done = plan.fold(&mut targets, &self.params.geometry, &self.table);
+            report.touched.extend_from_slice(plan.keys());
             let mut fold = FoldReport { layers: Vec::new(), pairs: plan.pairs(), ms: 0.0 };
             for (&k, r) in group.iter().zip(done) {
                 let layer = &mut report.layers[requests[k].0];

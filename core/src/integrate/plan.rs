@@ -165,6 +165,11 @@ impl Plan {
         Some(plan)
     }
 
+    /// The blocks the plan's points reach.
+    pub fn keys(&self) -> &[BlockKey] {
+        &self.keys
+    }
+
     /// (block, point) pairs of the plan.
     pub fn pairs(&self) -> usize {
         self.order.len()

@@ -39,6 +39,11 @@ impl Layer for GaussianLayer {
         2
     }
 
+    fn skips(&self, scan: &PreparedScan, _fresh: &[bool]) -> Option<String> {
+        let field = &self.params.field;
+        (!scan.hits.fields.contains_key(field)).then(|| format!("the scan has no `{field}` field"))
+    }
+
     fn check(&self, scan: &PreparedScan, _compat: Compat) -> Result<()> {
         if let Some(v) = scan.hits.fields.get(&self.params.field) {
             if v.iter().any(|x| x.is_infinite()) {

@@ -44,12 +44,13 @@ impl Layer for SemanticLayer {
         self.params.num_class
     }
 
+    fn skips(&self, scan: &PreparedScan, _fresh: &[bool]) -> Option<String> {
+        scan.hits.labels.is_none().then(|| "the scan has no per-point labels".to_string())
+    }
+
     fn check(&self, scan: &PreparedScan, compat: Compat) -> Result<()> {
         let Some(labels) = &scan.hits.labels else {
-            return Err(MapError::BadScan {
-                scan: scan.sequence,
-                reason: format!("layer `{}` needs per-point labels and the scan has none", self.name),
-            });
+            return Ok(());
         };
         if compat == Compat::Exact {
             if let Some((i, l)) = labels.iter().enumerate().find(|(_, &l)| l as usize >= self.params.num_class) {

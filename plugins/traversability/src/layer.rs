@@ -47,6 +47,19 @@ impl Layer for TraversabilityLayer {
         2
     }
 
+    fn skips(&self, scan: &PreparedScan, fresh: &[bool]) -> Option<String> {
+        let network = self.params.sources.iter().any(|s| matches!(s, Source::Network));
+        if network && scan.hits.fields.contains_key(TRAVERSABILITY) || fresh.iter().any(|&f| f) {
+            return None;
+        }
+        let reads = self.params.reads();
+        Some(match (network, reads.is_empty()) {
+            (true, true) => format!("the scan has no `{TRAVERSABILITY}` field"),
+            (true, false) => format!("the scan has no `{TRAVERSABILITY}` field and layers {reads:?} did not take it"),
+            (false, _) => format!("layers {reads:?} did not take the scan"),
+        })
+    }
+
     fn check(&self, scan: &PreparedScan, _compat: Compat) -> Result<()> {
         let wants_network = self.params.sources.iter().any(|s| matches!(s, Source::Network));
         if let (true, Some(t)) = (wants_network, scan.hits.fields.get(TRAVERSABILITY)) {

@@ -40,6 +40,19 @@ fn source_probability(source: &Source, view: &LayerView, stats: &[f32]) -> Optio
     }
 }
 
+/// Per source, the view of the layer it reads, where that layer took this
+/// scan (a layer that did not has no evidence of it to pass on).
+fn fresh_readers<'c, 'a>(ctx: &'c UpdateContext<'a>, sources: &[Source]) -> Vec<Option<&'c LayerView<'a>>> {
+    let mut views = ctx.inputs.iter().zip(&ctx.fresh);
+    sources
+        .iter()
+        .map(|s| match s {
+            Source::Network => None,
+            _ => views.next().and_then(|(v, &fresh)| fresh.then_some(v)),
+        })
+        .collect()
+}
+
 /// Hits per run that share block readers (in voxel order, neighbours mostly share blocks).
 const READ_CHUNK: usize = 512;
 
@@ -59,9 +72,7 @@ pub fn fold_exact(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &
     let scan = ctx.scan;
     let network = scan.hits.fields.get(TRAVERSABILITY).map(Vec::as_slice);
     let hits: Vec<usize> = scan.in_range_hits().collect();
-    let mut views = ctx.inputs.iter();
-    let readers: Vec<Option<&LayerView>> =
-        sources.iter().map(|s| if matches!(s, Source::Network) { None } else { views.next() }).collect();
+    let readers = fresh_readers(ctx, sources);
     let base = stream_id(name);
     let readers = &readers;
     let measured: Vec<([f32; 3], f32, f32)> = flat_map_ranges(hits.len(), READ_CHUNK, |run, out| {
@@ -106,8 +117,8 @@ fn binarize(mean: f32) -> f32 {
 
 pub fn fold_la3dm(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &[Source]) -> Result<()> {
     let scan = ctx.scan;
-    let mut views = ctx.inputs.iter();
-    for (s, source) in sources.iter().enumerate() {
+    let readers = fresh_readers(ctx, sources);
+    for (s, (source, reader)) in sources.iter().zip(&readers).enumerate() {
         match source {
             Source::Network => {
                 let Some(t) = scan.hits.fields.get(TRAVERSABILITY).map(Vec::as_slice) else { continue };
@@ -123,7 +134,7 @@ pub fn fold_la3dm(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &
                 fold_measurements(folds, Support::La3dm, positions, &y, &n);
             }
             _ => {
-                let Some(view) = views.next() else { continue };
+                let Some(view) = *reader else { continue };
                 let stream = stream_id(name) ^ s as u64;
                 let drawn: Vec<Option<([f32; 3], f32)>> = scan
                     .raw_positions
