@@ -28,6 +28,7 @@ pub mod config;
 pub mod dataset;
 pub mod error;
 pub mod layers;
+pub mod original;
 #[cfg(feature = "frontend")]
 pub mod segmented;
 pub mod setup;

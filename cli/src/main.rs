@@ -33,6 +33,12 @@ struct ConfigArgs {
     /// Override any parameter: --set key=value (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
+    /// Build what this original executable builds where the configuration is
+    /// silent (its layer set, its defaults), as the ROS node of that name does:
+    /// bgkoctomap_semantics_node, kitti_node, tartanair_node, cassie_node,
+    /// bgkoctomap_static_node, la3dm_server.
+    #[arg(long, value_name = "EXECUTABLE")]
+    original: Option<mlmap::original::Executable>,
 }
 
 #[derive(Subcommand)]
@@ -190,7 +196,10 @@ enum EvalCommand {
 }
 
 fn load_config(a: &ConfigArgs) -> Result<config::RawConfig> {
-    let c = config::load(a.method.as_deref(), a.dataset.as_deref(), &a.sets)?;
+    let mut c = config::load(a.method.as_deref(), a.dataset.as_deref(), &a.sets)?;
+    if let Some(exe) = a.original {
+        mlmap::original::apply(&mut c, exe)?;
+    }
     for w in &c.warnings {
         eprintln!("warning: {w}");
     }
