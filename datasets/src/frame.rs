@@ -9,6 +9,18 @@ use mlmap_core::{Scan, Transform, TRAVERSABILITY};
 use crate::error::DatasetError;
 use crate::tartanair::npy::{read_npy_f32, read_npy_u32};
 
+/// Depth at or below this (metres) is no measurement in MultiLayerMapping's
+/// 16-bit depth PNGs (its KITTI and TartanAir loaders keep `depth > 0.1`).
+pub const MIN_DEPTH: f32 = 0.1;
+
+/// An 8-bit RGB image, row-major, 3 bytes (R, G, B) per pixel.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RgbImage {
+    pub width: usize,
+    pub height: usize,
+    pub rgb: Vec<u8>,
+}
+
 /// One frame of an RGB-D camera: the image, its depth, the pinhole
 /// intrinsics, the pose and the per-pixel label channels the dataset has.
 /// Images are row-major, `width × height`; pixel `(u, v)` looks along
@@ -77,17 +89,24 @@ pub fn optical_point(u: usize, v: usize, d: f32, fx: f64, fy: f64, cx: f64, cy: 
     [((u as f64 - cx) * z / fx) as f32, ((v as f64 - cy) * z / fy) as f32, d]
 }
 
+/// A depth image file and how its values become metres.
+pub(crate) enum DepthFile {
+    /// float32 `.npy`, metres; non-finite or ≤ 0 is no depth.
+    Npy(PathBuf),
+    /// 16-bit grey PNG, metres = value / `scaling`; ≤ [`MIN_DEPTH`] is no depth.
+    Png16 { path: PathBuf, scaling: f64 },
+}
+
 /// The files of one frame, as a reader's layout names them.
 pub(crate) struct FrameFiles {
     pub image: PathBuf,
-    /// float32 `.npy`, metres.
-    pub depth: PathBuf,
+    pub depth: DepthFile,
     pub labels: Option<PathBuf>,
     pub traversability: Option<PathBuf>,
 }
 
-/// Reads a frame: depth (non-finite or ≤ 0 becomes 0), the image (same size),
-/// the label channels. Without `with_image` the image is not decoded and `rgb`
+/// Reads a frame: depth (0 where there is none), the image (same size), the
+/// label channels. Without `with_image` the image is not decoded and `rgb`
 /// stays empty: a scan does not need it.
 pub(crate) fn read_frame(
     files: FrameFiles,
@@ -95,14 +114,19 @@ pub(crate) fn read_frame(
     camera_to_world: Transform,
     with_image: bool,
 ) -> Result<RgbdFrame, DatasetError> {
-    let array = read_npy_f32(&files.depth)?;
-    let (width, height) = (array.width, array.height);
-    let depth = array.data.into_iter().map(|d| if d.is_finite() && d > 0.0 { d } else { 0.0 }).collect();
+    let (width, height, depth) = match &files.depth {
+        DepthFile::Npy(path) => {
+            let array = read_npy_f32(path)?;
+            let depth = array.data.into_iter().map(|d| if d.is_finite() && d > 0.0 { d } else { 0.0 }).collect();
+            (array.width, array.height, depth)
+        }
+        DepthFile::Png16 { path, scaling } => read_depth_png(path, *scaling)?,
+    };
     let mut rgb = Vec::new();
     if with_image {
-        let image = decode_png(&files.image)?.to_rgb8();
-        check_size(&files.image, (image.width() as usize, image.height() as usize), (width, height))?;
-        rgb = image.into_raw();
+        let image = read_rgb(&files.image)?;
+        check_size(&files.image, (image.width, image.height), (width, height))?;
+        rgb = image.rgb;
     }
     let labels = files.labels.map(|p| read_labels(&p, width, height)).transpose()?;
     let traversability = files.traversability.map(|p| read_traversability(&p, width, height)).transpose()?;
@@ -168,6 +192,32 @@ pub(crate) fn decode_png(path: &Path) -> Result<image::DynamicImage, DatasetErro
     let bytes = crate::error::read_bytes(path)?;
     image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
         .map_err(|e| DatasetError::invalid(path, format!("cannot decode PNG: {e}")))
+}
+
+/// A 16-bit grey depth PNG as `(width, height, metres)`: value / `scaling`,
+/// 0 at or below [`MIN_DEPTH`]. Any other bit depth is an error: converting
+/// 8-bit depth to 16 bits would silently multiply every value by 257.
+pub(crate) fn read_depth_png(path: &Path, scaling: f64) -> Result<(usize, usize, Vec<f32>), DatasetError> {
+    let image::DynamicImage::ImageLuma16(image) = decode_png(path)? else {
+        return Err(DatasetError::invalid(path, "depth image must be a 16-bit grayscale PNG"));
+    };
+    let (width, height) = (image.width() as usize, image.height() as usize);
+    let metres = |v: u16| {
+        let d = (v as f64 / scaling) as f32;
+        if d > MIN_DEPTH {
+            d
+        } else {
+            0.0
+        }
+    };
+    Ok((width, height, image.into_raw().into_iter().map(metres).collect()))
+}
+
+/// An RGB image file (PNG, any colour type) as 8-bit RGB.
+pub fn read_rgb(path: &Path) -> Result<RgbImage, DatasetError> {
+    let image = decode_png(path)?.to_rgb8();
+    let (width, height) = (image.width() as usize, image.height() as usize);
+    Ok(RgbImage { width, height, rgb: image.into_raw() })
 }
 
 pub(crate) fn check_size(path: &Path, found: (usize, usize), expected: (usize, usize)) -> Result<(), DatasetError> {

@@ -21,14 +21,13 @@ use std::path::{Path, PathBuf};
 use mlmap_core::{Scan, Transform};
 
 use crate::error::DatasetError;
-use crate::frame::{decode_png, optical_point, read_labels, read_traversability};
+pub use crate::frame::MIN_DEPTH;
+use crate::frame::{optical_point, read_depth_png, read_labels, read_traversability};
 use crate::rgbd::read_poses;
 use crate::source::ScanSource;
 
 /// The trajectory file of a KITTI camera sequence.
 pub const TRAJECTORY_FILE: &str = "CameraTrajectory.txt";
-/// Depth at or below this (metres) is no measurement.
-pub const MIN_DEPTH: f32 = 0.1;
 /// The label the original drops from both images (sky in Cityscapes ids).
 pub const SKY: u32 = 10;
 
@@ -113,8 +112,7 @@ impl ScanSource for KittiCamera {
         })?;
         let o = &self.options;
         let depth_path = self.image("depth_img", i);
-        let depth = decode_png(&depth_path)?.to_luma16();
-        let (w, h) = (depth.width() as usize, depth.height() as usize);
+        let (w, h, depth) = read_depth_png(&depth_path, o.depth_scaling)?;
         let labels = match self.channel(&o.semantic_folder, i) {
             Some(p) => Some(read_labels(&p, w, h)?),
             None => None,
@@ -124,10 +122,10 @@ impl ScanSource for KittiCamera {
             None => None,
         };
         let mut keep = Vec::new();
-        for (p, d) in depth.as_raw().iter().enumerate() {
-            let metres = (*d as f64 / o.depth_scaling) as f32;
-            if metres > MIN_DEPTH && labels.as_ref().is_none_or(|l| l[p] != SKY) {
-                keep.push((p, metres));
+        for (p, &d) in depth.iter().enumerate() {
+            // read_depth_png zeroes depth ≤ MIN_DEPTH, the original's drop.
+            if d > 0.0 && labels.as_ref().is_none_or(|l| l[p] != SKY) {
+                keep.push((p, d));
             }
         }
         let points = keep.iter().map(|&(p, d)| optical_point(p % w, p / w, d, o.fx, o.fy, o.cx, o.cy)).collect();

@@ -9,7 +9,8 @@
 //!   LA3DM-style folders `dir/prefix_<n>.pcd`;
 //! - [`kitti`]: SemanticKITTI / KITTI odometry sequences ([`SemanticKitti`]),
 //!   with input labels and ground truth from separate label folders;
-//! - [`tartanair`]: TartanAir trajectory folders ([`TartanAir`]: RGB, `.npy` depth, NED poses);
+//! - [`tartanair`]: TartanAir trajectory folders ([`TartanAir`]), as released (RGB, `.npy` depth,
+//!   NED poses) or in the layout of the original `tartanair_node` (16-bit PNG depth, z-up world);
 //! - [`rgbd`]: plain RGB-D folders ([`Rgbd`], `format: rgbd`), the layout `mlmap demo` writes;
 //!   both are [`CameraSource`]s, so a front end can label their frames itself;
 //! - [`rosbag`]: ROS 1 bags ([`rosbag::RosBagSource`], `format: rosbag`): PointCloud2 clouds with
@@ -66,12 +67,12 @@ pub mod truth;
 mod test_data;
 
 pub use error::DatasetError;
-pub use frame::RgbdFrame;
+pub use frame::{RgbImage, RgbdFrame};
 pub use kitti::{SemanticKitti, SemanticKittiOptions};
 pub use labels::{LabelClass, LabelSet};
 pub use pcd::{parse_pcd, read_pcd, read_pcd_header, write_pcd, PcdEncoding, PcdField, PcdHeader, ScalarKind};
 pub use pcd_sequence::PcdSequence;
 pub use rgbd::{Rgbd, RgbdOptions};
 pub use source::{CameraSource, ScanSource};
-pub use tartanair::{TartanAir, TartanAirOptions};
+pub use tartanair::{TartanAir, TartanAirLayout, TartanAirOptions};
 pub use truth::{SurfaceSample, TruthFrame, WorldTruth};

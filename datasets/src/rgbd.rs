@@ -27,7 +27,9 @@ use std::path::{Path, PathBuf};
 use mlmap_core::{Scan, Transform};
 
 use crate::error::{parse_exact_numbers, read_text, DatasetError};
-use crate::frame::{channel_file, check_camera, describe_folder, read_frame, FrameFiles, RgbdFrame};
+use crate::frame::{
+    channel_file, check_camera, describe_folder, read_frame, read_rgb, DepthFile, FrameFiles, RgbImage, RgbdFrame,
+};
 use crate::source::{CameraSource, ScanSource};
 use crate::tartanair::npy::npy_bytes;
 
@@ -111,7 +113,7 @@ impl Rgbd {
         let names = ["png", "npy"].map(|e| format!("{i:06}.{e}"));
         let files = FrameFiles {
             image: self.image_path(i),
-            depth: self.depth_path(i),
+            depth: DepthFile::Npy(self.depth_path(i)),
             labels: channel_file(&self.dir, &o.semantic_folder, i, &names)?,
             traversability: channel_file(&self.dir, &o.traversability_folder, i, &names)?,
         };
@@ -173,6 +175,11 @@ impl ScanSource for Rgbd {
             return Ok(None);
         }
         Ok(Rgbd::scan(self, i)?.labels)
+    }
+
+    fn rgb(&self, i: usize) -> Result<Option<RgbImage>, DatasetError> {
+        self.check_index(i)?;
+        read_rgb(&self.image_path(i)).map(Some)
     }
 
     fn describe(&self) -> String {

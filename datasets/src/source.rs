@@ -3,7 +3,7 @@
 use mlmap_core::Scan;
 
 use crate::error::DatasetError;
-use crate::frame::RgbdFrame;
+use crate::frame::{RgbImage, RgbdFrame};
 use crate::kitti::SemanticKitti;
 use crate::pcd_sequence::PcdSequence;
 
@@ -20,6 +20,12 @@ pub trait ScanSource: Send + Sync {
 
     /// Ground-truth class ids of scan `i`, one per point, where the dataset has them.
     fn ground_truth(&self, _i: usize) -> Result<Option<Vec<u32>>, DatasetError> {
+        Ok(None)
+    }
+
+    /// The camera image of scan `i` (8-bit RGB), where the dataset has one:
+    /// what the original `tartanair_node` publishes on `/rgb_image`.
+    fn rgb(&self, _i: usize) -> Result<Option<RgbImage>, DatasetError> {
         Ok(None)
     }
 

@@ -37,6 +37,8 @@ fn tartanair_shared_frames_load() {
         assert!(valid.len() > 640 * 480 / 2, "only {} valid depths", valid.len());
         assert!(valid.iter().all(|d| d.is_finite() && *d > 0.0));
         assert!(frame.rgb.iter().any(|&c| c != frame.rgb[0]), "image is not constant");
+        let rgb = ScanSource::rgb(&data, i).expect("image reads").expect("TartanAir has images");
+        assert_eq!((rgb.width, rgb.height, &rgb.rgb), (640, 480, &frame.rgb));
     }
     assert!(matches!(data.frame(2), Err(DatasetError::ScanIndex { index: 2, len: 2, .. })));
     assert!(data.describe().contains("2 frames"), "{}", data.describe());
