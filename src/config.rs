@@ -47,7 +47,7 @@ const KEYS: &[(&str, Ty, &str)] = &[
     ("occupied_thresh", Ty::Float, "occupancy above this is OCCUPIED"),
     ("var_thresh", Ty::Float, "occupancy variance above this is UNKNOWN"),
     // Dataset.
-    ("format", Ty::Str, "pcd | semantickitti | synthetic | tartanair | rgbd"),
+    ("format", Ty::Str, "pcd | semantickitti | kitti | synthetic | tartanair | rgbd | rosbag"),
     ("dir", Ty::Str, "data folder (relative paths: from the YAML file's folder)"),
     ("prefix", Ty::Str, "PCD file prefix: <dir>/<prefix>_<i>.pcd"),
     ("scan_num", Ty::Int, "number of scans"),
@@ -85,6 +85,11 @@ const KEYS: &[(&str, Ty, &str)] = &[
     ("traversability_img_folder", Ty::Str, "traversability label folder"),
     ("semantic_img_folder", Ty::Str, "semantic label folder"),
     ("stride", Ty::Int, "camera datasets: back-project every stride-th row and column"),
+    (
+        "tartanair_layout",
+        Ty::Str,
+        "format: tartanair: original (the original tartanair_node's PNG layout) | raw | auto (default: by the depth files)",
+    ),
     // Camera front end (src/segmented.rs).
     ("model", Ty::Str, "camera datasets: ONNX segmentation network that labels every RGB frame"),
     ("model_threads", Ty::Int, "onnxruntime intra-op threads for `model` (0 = its default)"),

@@ -7,8 +7,8 @@ use crate::error::{config_error, fail, Result};
 use mlmap_datasets::kitti_camera::{KittiCamera, KittiCameraOptions};
 use mlmap_datasets::rosbag::{BagOptions, RosBagSource};
 use mlmap_datasets::{
-    CameraSource, LabelSet, PcdSequence, Rgbd, RgbdOptions, ScanSource, SemanticKitti, SemanticKittiOptions, TartanAir,
-    TartanAirOptions, WorldTruth,
+    CameraSource, DatasetError, LabelSet, PcdSequence, RgbImage, Rgbd, RgbdOptions, ScanSource, SemanticKitti,
+    SemanticKittiOptions, TartanAir, TartanAirLayout, TartanAirOptions, WorldTruth,
 };
 use mlmap_sim::{SyntheticCamera, SyntheticConfig, SyntheticWorld};
 
@@ -124,6 +124,10 @@ impl ScanSource for TraversabilityFromLabels {
         self.inner.ground_truth(i)
     }
 
+    fn rgb(&self, i: usize) -> Result<Option<RgbImage>, DatasetError> {
+        self.inner.rgb(i)
+    }
+
     fn describe(&self) -> String {
         format!("{} (traversability from labels, {} classes)", self.inner.describe(), self.set.name)
     }
@@ -164,19 +168,36 @@ fn label_folder(cfg: &RawConfig, key: &str) -> Option<String> {
     cfg.get(key).and_then(|v| v.as_str()).map(|s| s.trim_end_matches('/').to_string())
 }
 
-/// A TartanAir folder's intrinsics (`fx fy cx cy`, else TartanAir's) and label
-/// folders from the configuration; depth range and stride at their defaults.
-pub fn tartanair_camera(cfg: &RawConfig) -> TartanAirOptions {
-    let d = TartanAirOptions::default();
-    TartanAirOptions {
+/// The TartanAir layout: `tartanair_layout: original | raw`, else (`auto`, the default)
+/// what `dir` holds ([`TartanAirLayout::detect`]: 16-bit depth PNGs mean the original's).
+pub fn tartanair_layout(cfg: &RawConfig) -> Result<TartanAirLayout> {
+    match cfg.str_or("tartanair_layout", "auto") {
+        "auto" => Ok(TartanAirLayout::detect(&dir(cfg)?)),
+        other => other.parse().map_err(|e: String| config_error!("parameter `tartanair_layout`: {e}, or auto")),
+    }
+}
+
+/// How to read the configured TartanAir folder: its layout, the intrinsics (`fx fy cx cy`, else
+/// TartanAir's), `depth_scaling`, `scan_num` and the label folders (`semantic_img_folder`,
+/// `traversability_img_folder`; the original layout defaults to the original's `seg_left/` and
+/// `traversability_gt/`, the raw one to none). Depth range and stride at the layout's defaults.
+pub fn tartanair_camera(cfg: &RawConfig) -> Result<TartanAirOptions> {
+    let d = match tartanair_layout(cfg)? {
+        TartanAirLayout::Raw => TartanAirOptions::default(),
+        TartanAirLayout::Original => TartanAirOptions::original(),
+    };
+    let folder = |key: &str, default: &Option<String>| label_folder(cfg, key).or_else(|| default.clone());
+    Ok(TartanAirOptions {
         fx: cfg.f64_or("fx", d.fx),
         fy: cfg.f64_or("fy", d.fy),
         cx: cfg.f64_or("cx", d.cx),
         cy: cfg.f64_or("cy", d.cy),
-        semantic_folder: label_folder(cfg, "semantic_img_folder"),
-        traversability_folder: label_folder(cfg, "traversability_img_folder"),
+        depth_scaling: cfg.f64_or("depth_scaling", d.depth_scaling),
+        scan_num: scan_num(cfg)?,
+        semantic_folder: folder("semantic_img_folder", &d.semantic_folder),
+        traversability_folder: folder("traversability_img_folder", &d.traversability_folder),
         ..d
-    }
+    })
 }
 
 /// Opens a camera dataset (`tartanair`, `rgbd`, the `synthetic` world's camera); `None` for other formats.
@@ -184,12 +205,16 @@ pub fn open_camera(cfg: &RawConfig) -> Result<Option<Box<dyn CameraSource>>> {
     let fmt = format(cfg)?;
     Ok(match fmt.as_str() {
         "tartanair" => {
-            let camera = tartanair_camera(cfg);
-            let options = TartanAirOptions {
-                max_depth: cfg.f64_or("max_range", camera.max_depth as f64).max(0.0) as f32,
-                stride: stride(cfg)?,
-                ..camera
+            let camera = tartanair_camera(cfg)?;
+            let max_depth = match camera.layout {
+                // As the original: the reader keeps every depth, the map applies `max_range`.
+                TartanAirLayout::Original => camera.max_depth,
+                TartanAirLayout::Raw => match cfg.f64_or("max_range", camera.max_depth as f64) {
+                    r if r < 0.0 => f32::INFINITY,
+                    r => r as f32,
+                },
             };
+            let options = TartanAirOptions { max_depth, stride: stride(cfg)?, ..camera };
             Some(Box::new(TartanAir::open(dir(cfg)?, options)?))
         }
         "rgbd" => {
@@ -327,7 +352,75 @@ impl ScanSource for CameraScans {
         self.0.ground_truth(i)
     }
 
+    fn rgb(&self, i: usize) -> Result<Option<RgbImage>, DatasetError> {
+        self.0.rgb(i)
+    }
+
     fn describe(&self) -> String {
         self.0.describe()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 2×1 trajectory in the original layout: pose lines 0..=3, frames 2 and 3,
+    /// the original's default label folders.
+    fn original_trajectory(dir: &Path) {
+        std::fs::write(dir.join("pose_left.txt"), "0 0 0 0 0 0 1\n".repeat(4)).unwrap();
+        for sub in ["depth_left", "image_left", "seg_left", "traversability_gt"] {
+            std::fs::create_dir(dir.join(sub)).unwrap();
+        }
+        for id in [2, 3] {
+            let name = |folder: &str, suffix: &str| dir.join(folder).join(format!("{id:06}{suffix}.png"));
+            image::ImageBuffer::<image::Luma<u16>, _>::from_raw(2, 1, vec![4000u16, 4000])
+                .unwrap()
+                .save(name("depth_left", "_left_depth"))
+                .unwrap();
+            image::GrayImage::from_raw(2, 1, vec![3, 8]).unwrap().save(name("seg_left", "_left")).unwrap();
+            image::GrayImage::from_raw(2, 1, vec![1, 0]).unwrap().save(name("traversability_gt", "_left")).unwrap();
+            image::RgbImage::from_pixel(2, 1, image::Rgb([id, 20, 30])).save(name("image_left", "_left")).unwrap();
+        }
+    }
+
+    fn config(dir: &Path, extra: &str) -> RawConfig {
+        let mut cfg = RawConfig::default();
+        cfg.load_str(&format!("format: tartanair\ndir: {}\nmax_range: 15\n{extra}", dir.display()), "test").unwrap();
+        cfg
+    }
+
+    #[test]
+    fn tartanair_layout_is_detected_and_rgb_passes_the_wrappers() {
+        let tmp = tempfile::tempdir().unwrap();
+        original_trajectory(tmp.path());
+        let cfg = config(tmp.path(), "depth_scaling: 2000\n");
+        let options = tartanair_camera(&cfg).unwrap();
+        assert_eq!(options.layout, TartanAirLayout::Original);
+        assert_eq!(options.semantic_folder.as_deref(), Some("seg_left"));
+        let camera = open_camera(&cfg).unwrap().unwrap();
+        assert_eq!(camera.max_depth(), f32::INFINITY, "max_range is the map's, as in the original");
+        let scans = open(&cfg).unwrap();
+        assert_eq!(scans.len(), 2);
+        let scan = scans.scan(0).unwrap();
+        assert_eq!(scan.labels, Some(vec![4]), "value 3 + 1; value 8 dropped");
+        assert_eq!(scan.points[0][2], 2.0, "4000 / depth_scaling");
+        assert_eq!(scans.rgb(1).unwrap().unwrap().rgb, vec![3, 20, 30, 3, 20, 30]);
+
+        let derived = open(&config(tmp.path(), "traversability_from_labels: true\nlabel_set: tartanair\n")).unwrap();
+        assert_eq!(derived.rgb(0).unwrap().unwrap().rgb[0], 2);
+        assert_eq!(derived.scan(0).unwrap().points[0][2], 4.0, "code default depth_scaling 1000");
+    }
+
+    #[test]
+    fn an_explicit_tartanair_layout_wins_and_a_bad_one_is_an_error() {
+        let tmp = tempfile::tempdir().unwrap();
+        original_trajectory(tmp.path());
+        let raw = open(&config(tmp.path(), "tartanair_layout: raw\n")).unwrap();
+        assert_eq!(raw.len(), 4, "raw frames start at 0");
+        let e = raw.scan(0).unwrap_err().to_string();
+        assert!(e.contains("000000_left_depth.npy"), "{e}");
+        let e = tartanair_camera(&config(tmp.path(), "tartanair_layout: png\n")).unwrap_err().to_string();
+        assert!(e.contains("tartanair_layout") && e.contains("png"), "{e}");
     }
 }

@@ -18,7 +18,7 @@ use std::sync::Mutex;
 
 use crate::error::Result;
 use mlmap_core::Scan;
-use mlmap_datasets::{CameraSource, DatasetError, RgbdFrame, ScanSource};
+use mlmap_datasets::{CameraSource, DatasetError, RgbImage, RgbdFrame, ScanSource};
 use mlmap_frontend::{backproject, Intrinsics, Segmentation, Segmenter};
 
 /// A camera dataset whose labels and traversability come from the network.
@@ -75,6 +75,10 @@ impl ScanSource for SegmentedSource {
         let Some(labels) = &frame.labels else { return Ok(None) };
         let pixels = frame.valid_pixels(self.inner.max_depth(), self.inner.stride());
         Ok(Some(pixels.iter().map(|&p| labels[p]).collect()))
+    }
+
+    fn rgb(&self, i: usize) -> Result<Option<RgbImage>, DatasetError> {
+        self.inner.rgb(i)
     }
 
     fn describe(&self) -> String {

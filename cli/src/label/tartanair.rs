@@ -14,7 +14,7 @@ pub(super) fn run_tartanair(cfg: &RawConfig, lc: &LabelingConfig, options: &Labe
     use mlmap_datasets::{TartanAir, TartanAirOptions};
     let dir = cfg.path("dir").ok_or_else(|| anyhow!("a TartanAir dataset needs `dir`"))?;
     // Labelling needs no semantic labels, only the traversability truth to score against.
-    let ta_options = TartanAirOptions { semantic_folder: None, ..mlmap::dataset::tartanair_camera(cfg) };
+    let ta_options = TartanAirOptions { semantic_folder: None, ..mlmap::dataset::tartanair_camera(cfg)? };
     let intrinsics = CameraIntrinsics { fx: ta_options.fx, fy: ta_options.fy, cx: ta_options.cx, cy: ta_options.cy };
     let ta = TartanAir::open(&dir, ta_options)?;
     let n = ta.len();
@@ -22,7 +22,12 @@ pub(super) fn run_tartanair(cfg: &RawConfig, lc: &LabelingConfig, options: &Labe
         bail!("{} has no frames", ta.describe());
     }
     let frames: Vec<mlmap_datasets::RgbdFrame> = (0..n).map(|i| ta.frame(i)).collect::<Result<_, _>>()?;
-    let poses: Vec<Transform> = frames.iter().map(|f| NED_TO_Z_UP.compose(&f.camera_to_world)).collect();
+    // The original layout's world is z-up already.
+    let to_z_up = match ta.layout() {
+        mlmap_datasets::TartanAirLayout::Raw => NED_TO_Z_UP,
+        mlmap_datasets::TartanAirLayout::Original => Transform::IDENTITY,
+    };
+    let poses: Vec<Transform> = frames.iter().map(|f| to_z_up.compose(&f.camera_to_world)).collect();
     let center = {
         let s = poses.iter().fold([0.0, 0.0], |a, p| [a[0] + p.translation()[0], a[1] + p.translation()[1]]);
         [s[0] / n as f64, s[1] / n as f64]
