@@ -1,32 +1,41 @@
-<!-- The LA3DM occupancy server. One-line try with LA3DM's simulated bag:
-       roslaunch mlmap la3dm_server.launch bag:=$(pwd)/../shared/data/la3dm-sim/sim_structured/sim_structured.bag
-     The bag's clouds (`cloud`, remapped to the server's /velodyne_points) are
-     in /map; its poses (`pose_topic`) become TF map -> velodyne for the sensor origin. -->
+<!-- The LA3DM occupancy server, with the original's flow and arguments: the
+     identity static TFs odom -> map and base_link -> velodyne, /use_sim_time,
+     node type $(arg method)_server, parameters from $(arg method)_large_map.yaml.
+     Then play a bag with its clock (rosbag play's clock option), its cloud topic
+     remapped to /velodyne_points; docs/ros.md has the commands.
+     mlmap adds: pose_to_tf turns a bag's poses (pose_topic) into TF map -> base_link, so each
+     cloud takes its sensor origin from them (sensor_frame velodyne); cloud:= remaps the input;
+     bag:= plays a bag from here; dataset:= loads a dataset file after the method file. -->
 <launch>
-  <arg name="method" default="la3dm_bgkoctomap"/>
-  <arg name="dataset" default="sim_structured"/>
-  <arg name="cloud" default="/selected_pc2_map"/>
-  <arg name="pose_topic" default="/robot_pose"/>
-  <arg name="bag" default=""/>
-  <arg name="rviz" default="true"/>
+  <node pkg="mlmap" type="static_tf" name="static_transform_publisher" args="0 0 0 0 0 0 odom map 50"/>
+  <node pkg="mlmap" type="static_tf" name="static_transform_publisher2" args="0 0 0 0 0 0 base_link velodyne 50"/>
 
   <param name="/use_sim_time" value="true"/>
-  <node pkg="mlmap" type="la3dm_server" name="la3dm_server" output="screen">
-    <rosparam file="$(find mlmap)/config/methods/$(arg method).yaml" command="load"/>
-    <rosparam file="$(find mlmap)/config/datasets/$(arg dataset).yaml" command="load"/>
-    <param name="frame_id" value="/map"/>
-    <param name="sensor_frame" value="velodyne" if="$(eval bag != '')"/>
+
+  <arg name="method" default="bgkoctomap"/>
+  <arg name="method_config" default="$(find mlmap)/config/methods"/>
+  <arg name="dataset" default=""/>
+  <arg name="cloud" default="/velodyne_points"/>
+  <arg name="pose_topic" default="/robot_pose"/>
+  <arg name="bag" default=""/>
+  <arg name="rviz" default="false"/>
+
+  <node pkg="mlmap" type="$(arg method)_server" name="la3dm_server" output="screen">
+    <rosparam file="$(arg method_config)/$(arg method)_large_map.yaml" command="load"/>
+    <rosparam if="$(eval dataset != '')" file="$(find mlmap)/config/datasets/$(arg dataset).yaml" command="load"/>
+    <param name="sensor_frame" value="velodyne"/>
     <param name="tf_tolerance" value="0.2"/>
     <remap from="/velodyne_points" to="$(arg cloud)"/>
   </node>
 
-  <group if="$(eval bag != '')">
-    <node pkg="mlmap" type="pose_to_tf" name="pose_to_tf">
-      <remap from="pose" to="$(arg pose_topic)"/>
-      <param name="child_frame" value="velodyne"/>
-    </node>
-    <node pkg="rosbag" type="play" name="rosbag_play" args="--clock -d 2 $(arg bag)"/>
-  </group>
+  <node pkg="mlmap" type="pose_to_tf" name="pose_to_tf">
+    <remap from="pose" to="$(arg pose_topic)"/>
+    <param name="child_frame" value="base_link"/>
+  </node>
+
+  <node if="$(eval bag != '')" pkg="rosbag" type="play" name="rosbag_play" args="--clock -d 2 $(arg bag)">
+    <remap from="/selected_pc2_map" to="$(arg cloud)"/>
+  </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find mlmap)/rviz/la3dm.rviz"/>
 </launch>

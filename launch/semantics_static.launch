@@ -1,16 +1,24 @@
-<!-- MultiLayerMapping's static node: maps PCD scans <dir>/<prefix>_<i>.pcd (world frame). -->
+<!-- MultiLayerMapping's static node, with the original's arguments: maps PCD
+     scans <dir>/<prefix>_<i>.pcd (world frame) with the layers of the original
+     (semantics, traversability, semantic traversability). The original's
+     data folder is the package's data/; here it defaults to the shared data
+     beside the checkout (set data:= or dir:=). Parameters given here come after
+     the YAML files, so dir and prefix win over a dataset file's. -->
 <launch>
-  <arg name="method" default="semantic_bki"/>
+  <arg name="method" default="bgkoctomap"/>
   <arg name="dataset" default="sim_unstructured_annotated"/>
-  <arg name="dir" default="$(find mlmap)/../shared/data/la3dm-sim/$(arg dataset)"/>
+  <arg name="data" default="$(find mlmap)/../shared/data/la3dm-sim"/>
+  <arg name="dir" default="$(arg data)/$(arg dataset)"/>
+  <arg name="prefix" default="$(arg dataset)"/>
+  <arg name="method_config" default="$(find mlmap)/config/methods"/>
+  <arg name="data_config" default="$(find mlmap)/config/datasets/"/>
   <arg name="rviz" default="false"/>
 
-  <node pkg="mlmap" type="bgkoctomap_semantics_node" name="la3dm_static" output="screen">
-    <rosparam file="$(find mlmap)/config/methods/$(arg method).yaml" command="load"/>
-    <rosparam file="$(find mlmap)/config/datasets/$(arg dataset).yaml" command="load"/>
+  <node pkg="mlmap" type="$(arg method)_semantics_node" name="la3dm_static" output="screen">
+    <rosparam file="$(arg method_config)/$(arg method).yaml" command="load"/>
+    <rosparam file="$(arg data_config)/$(arg dataset).yaml" command="load"/>
     <param name="dir" value="$(arg dir)"/>
-    <param name="prefix" value="$(arg dataset)"/>
-    <param name="topic" value="/semantic_map"/>
+    <param name="prefix" value="$(arg prefix)"/>
     <param name="label_set" value="$(find mlmap)/config/labels/toy.yaml" if="$(eval dataset == 'sim_unstructured_annotated')"/>
   </node>
 

@@ -46,7 +46,8 @@ done
 
 # A catkin-style prefix whose lib/mlmap/ links to the node binaries, so that
 # roslaunch finds them (scripts/ros-env.sh puts it on CMAKE_PREFIX_PATH).
-ROS_NODES=(mlmap_node cassie_node la3dm_server pose_to_tf mlmap-play kitti_node tartanair_node bgkoctomap_semantics_node)
+ROS_NODES=(mlmap_node cassie_node la3dm_server bgkoctomap_server bgkoctomap_static_node pose_to_tf static_tf
+  mlmap-play kitti_node tartanair_node bgkoctomap_semantics_node)
 mkdir -p .build/ros/lib/mlmap
 touch .build/ros/.catkin
 for b in "${ROS_NODES[@]}"; do

@@ -3,13 +3,18 @@
 //! changes here. The first layer's main topic keeps the original's name (the
 //! configuration's `topic`, else the original default); the others are
 //! `/<layer>_map`, with variance maps on `~<layer>_variance_map`.
+//!
+//! A drawing reads the cells of one block at a time ([`block_cells`]), so
+//! live markers are redrawn only where a scan changed the map. A drawn cell
+//! carries the value its colour comes from; colours are given later, from the
+//! drawing's current scale ([`Drawing::colour`]).
 
 use mlmap::config::RawConfig;
-use mlmap_core::{CellKind, Layer, Map};
+use mlmap_core::{categorical_argmax, BlockKey, CellKind, CellState, Layer, Map, Posterior};
 use mlmap_io::export::{resolve_palette, Palette};
 use mlmap_io::render::jet;
 
-use crate::markers::{binary_cubes, field_cubes, occupancy_cubes, semantic_cubes, variance_cubes, Cubes};
+use crate::markers::Cubes;
 
 /// What one marker topic shows.
 #[derive(Clone, Debug)]
@@ -27,6 +32,10 @@ pub enum Drawing {
     /// FREE cells, grey.
     Free,
 }
+
+/// A drawn cell: its centre and the value its colour comes from (class,
+/// probability, mean, variance or height, by drawing).
+pub type DrawnCell = ([f64; 3], f32);
 
 /// One marker topic of a layer.
 #[derive(Clone, Debug)]
@@ -79,16 +88,152 @@ pub fn plan(map: &Map, cfg: &RawConfig) -> Vec<PlannedTopic> {
     out
 }
 
-/// The cubes of one drawing of `layer`. `variance_max` is the largest
-/// variance drawn so far for this layer (raised here); `z_range` is the
-/// occupancy colour scale (`min_z`, `max_z`; equal: the map's extent).
-pub fn draw(drawing: &Drawing, map: &Map, layer: &dyn Layer, variance_max: &mut f32, z_range: (f64, f64)) -> Cubes {
-    match drawing {
-        Drawing::Semantic(palette) => semantic_cubes(map, layer, palette),
-        Drawing::Binary => binary_cubes(map, layer),
-        Drawing::Field => field_cubes(map, layer),
-        Drawing::Variance => variance_cubes(map, layer, variance_max),
-        Drawing::Occupied => occupancy_cubes(map, layer, z_range.0, z_range.1).0,
-        Drawing::Free => occupancy_cubes(map, layer, z_range.0, z_range.1).1,
+/// What a drawing's colours are relative to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ScaleKind {
+    /// Colours do not depend on the other cells.
+    None,
+    /// Jet over `[0, hi]` of the values drawn.
+    FromZero,
+    /// Jet (mean) or hue (height) over `[lo, hi]` of the values drawn.
+    Range,
+}
+
+impl Drawing {
+    pub fn scale_kind(&self) -> ScaleKind {
+        match self {
+            Drawing::Semantic(_) | Drawing::Binary | Drawing::Free => ScaleKind::None,
+            Drawing::Variance => ScaleKind::FromZero,
+            Drawing::Field | Drawing::Occupied => ScaleKind::Range,
+        }
+    }
+
+    /// The colour of a cell of value `v` on `scale` (`lo`, `hi`).
+    pub fn colour(&self, v: f32, scale: (f64, f64)) -> [f32; 4] {
+        let (lo, hi) = scale;
+        let t = if hi > lo { ((v as f64 - lo) / (hi - lo)).clamp(0.0, 1.0) } else { 0.0 };
+        match self {
+            Drawing::Semantic(palette) => rgb(palette.color(v as u32)),
+            Drawing::Binary if v > 0.5 => [0.0, 1.0, 0.0, 1.0],
+            Drawing::Binary => [1.0, 0.0, 0.0, 1.0],
+            Drawing::Field | Drawing::Variance => rgb(jet(t)),
+            Drawing::Occupied => hue((1.0 - t) * 0.8),
+            Drawing::Free => [0.8, 0.8, 0.8, 1.0],
+        }
+    }
+}
+
+fn rgb(c: [u8; 3]) -> [f32; 4] {
+    [c[0] as f32 / 255.0, c[1] as f32 / 255.0, c[2] as f32 / 255.0, 1.0]
+}
+
+/// A fully saturated colour of hue `h` in [0, 1].
+fn hue(h: f64) -> [f32; 4] {
+    let h6 = (h.rem_euclid(1.0)) * 6.0;
+    let f = (h6 - h6.floor()) as f32;
+    let (r, g, b) = match h6 as u32 {
+        0 => (1.0, f, 0.0),
+        1 => (1.0 - f, 1.0, 0.0),
+        2 => (0.0, 1.0, f),
+        3 => (0.0, 1.0 - f, 1.0),
+        4 => (f, 0.0, 1.0),
+        _ => (1.0, 0.0, 1.0 - f),
+    };
+    [r, g, b, 1.0]
+}
+
+/// The cells of block `key` that `drawing` of `layer` draws, in cell order.
+/// Probability and field layers (and their variance) are drawn only where the
+/// map's first layer of classes, if any, is OCCUPIED, as the original draws
+/// traversability on the semantic surface.
+pub fn block_cells(drawing: &Drawing, map: &Map, layer: &dyn Layer, key: BlockKey) -> Vec<DrawnCell> {
+    let (_, grid) = map.layer(layer.name()).expect("layer of this map");
+    let Some(block) = grid.block(key) else { return Vec::new() };
+    let geo = map.geometry();
+    let categorical = layer.cell_kind().is_categorical();
+    let surface = if categorical || matches!(drawing, Drawing::Occupied | Drawing::Free) {
+        None
+    } else {
+        map.layers().find(|(l, _)| l.cell_kind().is_categorical()).map(|(l, g)| (l, g.block(key)))
+    };
+    let b = key.coord();
+    let mut out = Vec::new();
+    for (i, stats) in block.cells().enumerate() {
+        let state = layer.state(Some(&stats));
+        let wanted = match drawing {
+            Drawing::Semantic(_) | Drawing::Occupied => state == CellState::Occupied,
+            Drawing::Free => state == CellState::Free,
+            Drawing::Variance if categorical => state == CellState::Occupied,
+            _ => state != CellState::Unknown,
+        };
+        if !wanted {
+            continue;
+        }
+        if let Some((l, sb)) = surface {
+            if l.state(sb.map(|sb| sb.cell(i)).as_deref()) != CellState::Occupied {
+                continue;
+            }
+        }
+        let centre = geo.cell_center(geo.cell_in_block(b, i));
+        let value = match drawing {
+            Drawing::Semantic(_) => match layer.posterior(&stats) {
+                Posterior::Categorical { evidence, prior } => categorical_argmax(evidence, prior) as f32,
+                _ => 0.0,
+            },
+            Drawing::Binary | Drawing::Field => layer.value(Some(&stats)).p.unwrap_or(0.0),
+            Drawing::Variance => layer.value(Some(&stats)).variance.unwrap_or(0.0),
+            Drawing::Occupied => centre[2] as f32,
+            Drawing::Free => 0.0,
+        };
+        out.push((centre, value));
+    }
+    out
+}
+
+/// The extent of `values` on a drawing's scale, `None` when empty.
+pub fn extent(kind: ScaleKind, values: impl Iterator<Item = f32>) -> Option<(f64, f64)> {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v as f64), b.max(v as f64)));
+    match kind {
+        _ if lo > hi => None,
+        ScaleKind::None => Some((0.0, 1.0)),
+        ScaleKind::FromZero => Some((0.0, hi)),
+        ScaleKind::Range => Some((lo, hi)),
+    }
+}
+
+/// All cubes of one drawing of `layer`, coloured over the extent of their
+/// values (`z_range` fixes the height scale of occupancy when `min_z < max_z`).
+pub fn draw(drawing: &Drawing, map: &Map, layer: &dyn Layer, z_range: (f64, f64)) -> Cubes {
+    let (_, grid) = map.layer(layer.name()).expect("layer of this map");
+    let cells: Vec<DrawnCell> =
+        grid.sorted_keys().into_iter().flat_map(|key| block_cells(drawing, map, layer, key)).collect();
+    let scale = match drawing {
+        Drawing::Occupied if z_range.0 < z_range.1 => z_range,
+        _ => extent(drawing.scale_kind(), cells.iter().map(|c| c.1)).unwrap_or((0.0, 1.0)),
+    };
+    cells.into_iter().map(|(p, v)| (p, drawing.colour(v, scale))).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hue_wheel() {
+        assert_eq!(hue(0.0), [1.0, 0.0, 0.0, 1.0]);
+        assert_eq!(hue(1.0 / 3.0)[1], 1.0);
+        assert_eq!(hue(2.0 / 3.0)[2], 1.0);
+    }
+
+    #[test]
+    fn colours_by_scale() {
+        assert_eq!(Drawing::Binary.colour(0.7, (0.0, 1.0)), [0.0, 1.0, 0.0, 1.0]);
+        assert_eq!(Drawing::Binary.colour(0.5, (0.0, 1.0)), [1.0, 0.0, 0.0, 1.0]);
+        // Jet: the bottom of the scale is blue, the top red.
+        assert!(Drawing::Variance.colour(0.0, (0.0, 2.0))[2] > 0.4);
+        assert!(Drawing::Variance.colour(2.0, (0.0, 2.0))[0] > 0.4);
+        assert_eq!(extent(ScaleKind::FromZero, [0.5, 0.25].into_iter()), Some((0.0, 0.5)));
+        assert_eq!(extent(ScaleKind::Range, [0.5, 0.25].into_iter()), Some((0.25, 0.5)));
+        assert_eq!(extent(ScaleKind::Range, std::iter::empty()), None);
     }
 }

@@ -1,16 +1,21 @@
 //! ROS 1 nodes of mlmap, built on rosrust: the original executables
-//! (`la3dm_server`, `cassie_node`, `kitti_node`, `tartanair_node`,
-//! `bgkoctomap_semantics_node`), the general `mlmap_node`, and `mlmap-play`.
+//! (`la3dm_server` / `bgkoctomap_server`, `bgkoctomap_static_node`,
+//! `cassie_node`, `kitti_node`, `tartanair_node`, `bgkoctomap_semantics_node`),
+//! the general `mlmap_node`, `mlmap-play`, and the TF helpers `pose_to_tf`
+//! and `static_tf`.
 //! See `docs/ros.md` for topics, parameters and launch files.
 
 pub mod cloud;
 pub mod dataset_node;
 pub mod drawings;
 pub mod ingest;
+pub mod live;
 pub mod markers;
 pub mod msg;
+pub mod occupancy_server;
 pub mod params;
 pub mod server;
+pub mod stats;
 pub mod tf;
 
 /// Initialises ROS as `name` and runs `body`; a startup error is logged and exits with status 1.

@@ -1,106 +1,99 @@
-//! The mapping state every live node shares: the map, its marker publishers
-//! (rate-limited, latched), and the `~save_map` and `~reset` services.
+//! The mapping state every live node shares: the map, its marker topics and
+//! the services `~save_map`, `~reset` and `~stats`.
 //!
-//! Markers are rebuilt from the map at most every `publish_period` seconds;
-//! the last change is always published (a background thread flushes it), so
-//! RViz ends up showing the final map even when updates come faster. Topics
-//! nobody subscribes to are not built until someone does.
+//! Inserting a scan holds the map lock for the insert only and notes the
+//! blocks it touched. A marker thread then reads the drawn cells of those
+//! blocks (the lock held for that read alone), and builds and sends the
+//! markers of the tiles that changed without it ([`crate::live`]), at most
+//! every `publish_period` seconds (default 0: as soon as the last update is
+//! out). A topic nobody subscribes to is not drawn; it is drawn whole when its
+//! first subscriber connects, and a new subscriber is sent every tile.
 
-use std::collections::BTreeMap;
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, Result};
 use mlmap::config::RawConfig;
-use mlmap_core::{Map, Scan};
+use mlmap_core::{BlockKey, InsertReport, Map, Scan};
 use mlmap_io::export::{export, ExportOptions, Format};
 
-use crate::drawings::{draw, plan, Drawing};
-use crate::markers::{marker_array, occupancy_cubes, Cubes};
+use crate::drawings::plan;
+use crate::live::LiveDrawing;
 use crate::msg::std_srvs::{Trigger, TriggerRes};
 use crate::msg::visualization_msgs::MarkerArray;
+use crate::stats::Stats;
 
-struct Topic {
-    layer: String,
-    drawing: Drawing,
-    publisher: rosrust::Publisher<MarkerArray>,
+/// What the inserts left for the marker thread.
+#[derive(Default)]
+struct Pending {
+    blocks: BTreeSet<BlockKey>,
+    /// Stamps of the clouds mapped since the last marker update.
+    stamps: Vec<rosrust::Time>,
+    reset: bool,
 }
 
-struct State {
-    map: Map,
-    dirty: bool,
-    last_publish: Option<Instant>,
-    variance_max: BTreeMap<String, f32>,
-    /// Per topic: the map changed while nobody listened, so its markers were not built.
-    stale: Vec<bool>,
+struct Shared {
+    map: Mutex<Map>,
+    pending: Mutex<Pending>,
+    stats: Stats,
+    files: (PathBuf, Option<PathBuf>),
 }
 
 /// A live map with its publishers; clone it into callbacks.
 #[derive(Clone)]
 pub struct MapServer {
-    state: Arc<Mutex<State>>,
-    topics: Arc<Vec<Topic>>,
+    shared: Arc<Shared>,
     frame: String,
-    period: Duration,
-    min_z: f64,
-    max_z: f64,
-    files: Arc<(PathBuf, Option<PathBuf>)>,
+}
+
+struct Topic {
+    live: LiveDrawing,
+    publisher: rosrust::Publisher<MarkerArray>,
+    /// Subscribers at the last update, to notice new ones.
+    seen: usize,
+    /// The map changed while nobody listened: its cells are out of date.
+    stale: bool,
 }
 
 fn advertise(topic: &str) -> Result<rosrust::Publisher<MarkerArray>> {
-    let mut p = rosrust::publish(topic, 2).map_err(|e| anyhow!("cannot advertise {topic}: {e}"))?;
+    let mut p = rosrust::publish(topic, 8).map_err(|e| anyhow!("cannot advertise {topic}: {e}"))?;
     p.set_latching(true);
     Ok(p)
 }
 
-/// The marker topics of a map's layers, advertised.
-fn topics(map: &Map, cfg: &RawConfig) -> Result<Vec<Topic>> {
-    plan(map, cfg)
-        .into_iter()
-        .map(|p| Ok(Topic { publisher: advertise(&p.topic)?, layer: p.layer, drawing: p.drawing }))
-        .collect()
-}
-
 impl MapServer {
-    /// Starts serving `map`: advertises the marker topics and the services `~save_map`, `~reset`.
+    /// Starts serving `map`: advertises its marker topics, offers `~save_map`,
+    /// `~reset` and `~stats`, and starts the marker thread.
     pub fn start(map: Map, cfg: &RawConfig, default_frame: &str) -> Result<(MapServer, Vec<rosrust::Service>)> {
-        Self::start_with_services(map, cfg, default_frame, "~")
-    }
-
-    /// As [`MapServer::start`], with the services under `prefix` (e.g. `~traversability/`).
-    pub fn start_with_services(
-        map: Map,
-        cfg: &RawConfig,
-        default_frame: &str,
-        prefix: &str,
-    ) -> Result<(MapServer, Vec<rosrust::Service>)> {
-        let topics = topics(&map, cfg)?;
+        let z_range = (cfg.f64_or("min_z", 0.0), cfg.f64_or("max_z", 0.0));
+        let topics = plan(&map, cfg)
+            .into_iter()
+            .map(|p| {
+                Ok(Topic {
+                    publisher: advertise(&p.topic)?,
+                    live: LiveDrawing::new(p.layer, p.drawing, z_range),
+                    seen: 0,
+                    stale: true,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
         let map_file = cfg.path("map_file").unwrap_or_else(|| PathBuf::from("mlmap_map.mlmap"));
         let octomap_file = cfg.path("octomap_file").filter(|p| !p.as_os_str().is_empty());
         let server = MapServer {
-            state: Arc::new(Mutex::new(State {
-                map,
-                dirty: true,
-                last_publish: None,
-                variance_max: BTreeMap::new(),
-                stale: vec![true; topics.len()],
-            })),
-            topics: Arc::new(topics),
+            shared: Arc::new(Shared {
+                map: Mutex::new(map),
+                pending: Mutex::new(Pending::default()),
+                stats: Stats::default(),
+                files: (map_file, octomap_file),
+            }),
             frame: cfg.str_or("frame_id", default_frame).trim_start_matches('/').to_string(),
-            period: Duration::from_secs_f64(cfg.f64_or("publish_period", 1.0).max(0.0)),
-            min_z: cfg.f64_or("min_z", 0.0),
-            max_z: cfg.f64_or("max_z", 0.0),
-            files: Arc::new((map_file, octomap_file)),
         };
-        let services = server.services(prefix)?;
-        let flusher = server.clone();
-        std::thread::spawn(move || {
-            while rosrust::is_ok() {
-                flusher.publish_if_due();
-                std::thread::sleep(Duration::from_millis(20));
-            }
-        });
+        let services = server.services()?;
+        let period = Duration::from_secs_f64(cfg.f64_or("publish_period", 0.0).max(0.0));
+        let drawer = server.clone();
+        std::thread::spawn(move || drawer.draw_forever(topics, period));
         Ok((server, services))
     }
 
@@ -109,109 +102,159 @@ impl MapServer {
         &self.frame
     }
 
-    /// Runs `f` on the map; marks it changed when `f` returns true.
-    pub fn update<R>(&self, f: impl FnOnce(&mut Map) -> (R, bool)) -> R {
-        let mut s = self.state.lock().expect("map lock");
-        let (r, changed) = f(&mut s.map);
-        s.dirty |= changed;
-        drop(s);
-        if changed {
-            self.publish_if_due();
-        }
-        r
+    /// The node's counters and timings (what `~stats` returns).
+    pub fn stats(&self) -> &Stats {
+        &self.shared.stats
+    }
+
+    /// Runs `f` on the locked map.
+    pub fn with_map<R>(&self, f: impl FnOnce(&Map) -> R) -> R {
+        f(&self.shared.map.lock().expect("map lock"))
     }
 
     /// Inserts a scan; a bad scan is logged with `what` and dropped, the map untouched.
-    pub fn insert(&self, scan: &Scan, what: &str) -> bool {
-        self.update(|map| match map.insert(scan) {
-            Ok(_) => (true, true),
-            Err(e) => {
-                rosrust::ros_err!("{what} dropped: {e}; the map is unchanged");
-                (false, false)
-            }
-        })
+    pub fn insert(&self, scan: &Scan, what: &str, stamp: rosrust::Time) -> bool {
+        self.insert_with(what, stamp, |map| map.insert(scan).map_err(|e| e.to_string()))
     }
 
-    /// Rebuilds and sends the markers of the topics someone listens to, when the
-    /// map changed and the period has passed, or when a topic that was skipped
-    /// gets its first subscriber (building markers of large maps is costly, and
-    /// most of the variance maps usually have no one watching).
-    fn publish_if_due(&self) {
-        let wanted: Vec<bool> = self.topics.iter().map(|t| t.publisher.subscriber_count() > 0).collect();
-        let mut s = self.state.lock().expect("map lock");
-        let refresh = s.dirty && s.last_publish.is_none_or(|t| t.elapsed() >= self.period);
-        let build: Vec<usize> = (0..self.topics.len()).filter(|&j| wanted[j] && (refresh || s.stale[j])).collect();
-        if refresh {
-            for (j, w) in wanted.iter().enumerate() {
-                s.stale[j] = !w;
+    /// Inserts with `f` (which may refuse with a reason, leaving the map
+    /// unchanged); counts the cloud as mapped or dropped and hands the blocks
+    /// it touched to the marker thread.
+    pub fn insert_with(
+        &self,
+        what: &str,
+        stamp: rosrust::Time,
+        f: impl FnOnce(&mut Map) -> std::result::Result<InsertReport, String>,
+    ) -> bool {
+        let mut map = self.shared.map.lock().expect("map lock");
+        let start = Instant::now();
+        let done = f(&mut map);
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        drop(map);
+        match done {
+            Ok(report) => {
+                self.shared.stats.mapped(ms);
+                for l in report.layers.iter().filter(|l| l.skipped.is_some()) {
+                    rosrust::ros_debug!("{what}: layer `{}` skipped: {}", l.name, l.skipped.as_deref().unwrap_or(""));
+                }
+                let mut pending = self.shared.pending.lock().expect("pending lock");
+                pending.blocks.extend(report.touched);
+                pending.stamps.push(stamp);
+                true
             }
-            s.dirty = false;
-            s.last_publish = Some(Instant::now());
+            Err(e) => self.dropped(what, &e),
         }
-        if build.is_empty() {
-            return;
-        }
-        let stamp = rosrust::now();
-        let res = s.map.geometry().resolution();
-        let mut arrays = Vec::with_capacity(build.len());
-        // An occupancy layer's occupied and free cubes come from one pass over its cells.
-        let mut occupancy: BTreeMap<&str, (Cubes, Cubes)> = BTreeMap::new();
-        let state = &mut *s;
-        for &j in &build {
-            let t = &self.topics[j];
-            let (layer, _) = state.map.layer(&t.layer).expect("topic of a map layer");
-            let cubes: Cubes = match &t.drawing {
-                Drawing::Occupied | Drawing::Free => {
-                    let pair = occupancy
-                        .entry(t.layer.as_str())
-                        .or_insert_with(|| occupancy_cubes(&state.map, layer, self.min_z, self.max_z));
-                    std::mem::take(if matches!(t.drawing, Drawing::Occupied) { &mut pair.0 } else { &mut pair.1 })
-                }
-                other => {
-                    let max = state.variance_max.entry(t.layer.clone()).or_insert(0.0);
-                    draw(other, &state.map, layer, max, (self.min_z, self.max_z))
-                }
+    }
+
+    /// Counts a cloud as received.
+    pub fn received(&self) {
+        self.shared.stats.received();
+    }
+
+    /// Logs and counts a cloud that cannot be mapped; returns false.
+    pub fn dropped(&self, what: &str, why: &dyn std::fmt::Display) -> bool {
+        rosrust::ros_err!("{what} dropped: {why:#}; the map is unchanged");
+        self.shared.stats.dropped();
+        false
+    }
+
+    fn draw_forever(&self, mut topics: Vec<Topic>, period: Duration) {
+        let mut last: Option<Instant> = None;
+        while rosrust::is_ok() {
+            std::thread::sleep(Duration::from_millis(5));
+            let counts: Vec<usize> = topics.iter().map(|t| t.publisher.subscriber_count()).collect();
+            let newcomer = topics.iter().zip(&counts).any(|(t, &n)| n > t.seen || (n > 0 && t.stale));
+            let due = last.is_none_or(|t| t.elapsed() >= period);
+            let busy = {
+                let p = self.shared.pending.lock().expect("pending lock");
+                !p.stamps.is_empty() || p.reset
             };
-            arrays.push(marker_array(&cubes, res, &self.frame, stamp));
-            state.stale[j] = false;
-        }
-        drop(s);
-        for (&j, a) in build.iter().zip(arrays) {
-            let t = &self.topics[j];
-            if let Err(e) = t.publisher.send(a) {
-                rosrust::ros_err!("cannot publish markers of layer `{}`: {e}", t.layer);
+            if newcomer || (busy && due) {
+                self.draw(&mut topics, &counts);
+                last = Some(Instant::now());
             }
+        }
+    }
+
+    /// One marker update of every topic.
+    fn draw(&self, topics: &mut [Topic], counts: &[usize]) {
+        let start = Instant::now();
+        let pending = std::mem::take(&mut *self.shared.pending.lock().expect("pending lock"));
+        let blocks: Vec<BlockKey> = pending.blocks.into_iter().collect();
+        let (resolution, stamp) = (self.with_map(|m| m.geometry().resolution()), rosrust::now());
+        let mut arrays: Vec<(usize, MarkerArray)> = Vec::new();
+        if pending.reset {
+            for (j, t) in topics.iter_mut().enumerate() {
+                arrays.push((j, t.live.clear(resolution, &self.frame, stamp)));
+            }
+        }
+        // Read under the lock, draw without it.
+        let extracted: Vec<_> = {
+            let map = self.shared.map.lock().expect("map lock");
+            topics
+                .iter_mut()
+                .zip(counts)
+                .map(|(t, &n)| {
+                    if n == 0 {
+                        t.stale |= !blocks.is_empty() || pending.reset;
+                        return None;
+                    }
+                    let whole = t.stale.then(|| t.live.all_blocks(&map));
+                    Some((t.live.extract(&map, whole.as_deref().unwrap_or(&blocks)), whole.is_some()))
+                })
+                .collect()
+        };
+        let mut published = false;
+        for (j, (t, cells)) in topics.iter_mut().zip(extracted).enumerate() {
+            let Some((cells, whole)) = cells else { continue };
+            let everything = whole || counts[j] > t.seen;
+            arrays.push((j, t.live.update(cells, everything, resolution, &self.frame, stamp)));
+            t.stale = false;
+            published = true;
+        }
+        for (t, &n) in topics.iter_mut().zip(counts) {
+            t.seen = n;
+        }
+        for (j, array) in arrays.into_iter().filter(|(_, a)| !a.markers.is_empty()) {
+            if let Err(e) = topics[j].publisher.send(array) {
+                rosrust::ros_err!("cannot publish markers of layer `{}`: {e}", topics[j].live.layer);
+            }
+        }
+        if published {
+            let now = rosrust::now();
+            let ms = start.elapsed().as_secs_f64() * 1e3;
+            let latency = |s: &rosrust::Time| (now.nanos() - s.nanos()) as f64 / 1e6;
+            self.shared.stats.markers(ms, pending.stamps.iter().map(latency));
         }
     }
 
     /// Writes the native map and, if configured, an OctoMap file; returns what was written.
     pub fn save(&self, map_file: &Path, octomap_file: Option<&Path>) -> Result<String> {
-        let s = self.state.lock().expect("map lock");
-        mlmap::setup::save_map(&s.map, map_file)?;
-        let mut said = format!("wrote {} ({} scans)", map_file.display(), s.map.scans());
+        let map = self.shared.map.lock().expect("map lock");
+        mlmap::setup::save_map(&map, map_file)?;
+        let mut said = format!("wrote {} ({} scans)", map_file.display(), map.scans());
         if let Some(ot) = octomap_file {
             let format = match ot.extension().and_then(|e| e.to_str()) {
                 Some("ot") => Format::Ot,
                 _ => Format::Bt,
             };
-            let report = export(&s.map, format, &ExportOptions::default(), ot)?;
+            let report = export(&map, format, &ExportOptions::default(), ot)?;
             said += &format!(" and {} ({} leaves)", ot.display(), report.items);
         }
         Ok(said)
     }
 
-    fn services(&self, prefix: &str) -> Result<Vec<rosrust::Service>> {
+    fn services(&self) -> Result<Vec<rosrust::Service>> {
         let saver = self.clone();
-        let prefix = prefix.to_string();
-        let services_prefix = prefix.clone();
-        let save = rosrust::service::<Trigger, _>(&format!("{prefix}save_map"), move |_| {
+        let save = rosrust::service::<Trigger, _>("~save_map", move |_| {
             // Paths are read at call time, so `rosparam set ~map_file ...` before a call works.
-            let param = |key: &str| rosrust::param(&format!("{prefix}{key}")).and_then(|p| p.get::<String>().ok());
-            let map_file = param("map_file").map(PathBuf::from).unwrap_or_else(|| saver.files.0.clone());
+            let param = |key: &str| rosrust::param(&format!("~{key}")).and_then(|p| p.get::<String>().ok());
+            let files = &saver.shared.files;
+            let map_file = param("map_file").map(PathBuf::from).unwrap_or_else(|| files.0.clone());
             let octomap = match param("octomap_file") {
                 Some(p) if p.is_empty() => None,
                 Some(p) => Some(PathBuf::from(p)),
-                None => saver.files.1.clone(),
+                None => files.1.clone(),
             };
             Ok(match saver.save(&map_file, octomap.as_deref()) {
                 Ok(message) => TriggerRes { success: true, message },
@@ -221,16 +264,20 @@ impl MapServer {
                 }
             })
         })
-        .map_err(|e| anyhow!("cannot offer {services_prefix}save_map: {e}"))?;
+        .map_err(|e| anyhow!("cannot offer ~save_map: {e}"))?;
         let resetter = self.clone();
-        let reset = rosrust::service::<Trigger, _>(&format!("{services_prefix}reset"), move |_| {
-            resetter.update(|map| {
-                map.reset();
-                ((), true)
-            });
+        let reset = rosrust::service::<Trigger, _>("~reset", move |_| {
+            resetter.shared.map.lock().expect("map lock").reset();
+            let mut p = resetter.shared.pending.lock().expect("pending lock");
+            (p.blocks, p.reset) = (BTreeSet::new(), true);
             Ok(TriggerRes { success: true, message: "map cleared".into() })
         })
-        .map_err(|e| anyhow!("cannot offer {services_prefix}reset: {e}"))?;
-        Ok(vec![save, reset])
+        .map_err(|e| anyhow!("cannot offer ~reset: {e}"))?;
+        let reporter = self.clone();
+        let stats = rosrust::service::<Trigger, _>("~stats", move |_| {
+            Ok(TriggerRes { success: true, message: reporter.shared.stats.to_json().to_string() })
+        })
+        .map_err(|e| anyhow!("cannot offer ~stats: {e}"))?;
+        Ok(vec![save, reset, stats])
     }
 }

@@ -10,44 +10,15 @@ use std::time::Duration;
 use common::*;
 use mlmap_core::Map;
 use mlmap_nodes::cloud::encode;
-use mlmap_nodes::markers::cube_count;
 use mlmap_nodes::msg::geometry_msgs::TransformStamped;
 use mlmap_nodes::msg::sensor_msgs::PointCloud2;
 use mlmap_nodes::msg::tf2_msgs::TFMessage;
-use mlmap_nodes::msg::visualization_msgs::MarkerArray;
 
 const METHOD: &str = "config/methods/bgkoctomap.yaml";
 const DATASET: &str = "config/datasets/semantickitti_multilayer.yaml";
 
 fn occupied(map: &Map, layer: usize) -> usize {
     map.summary().layers[layer].states.get("occupied").copied().unwrap_or(0)
-}
-
-/// Every layer's blocks and statistics are the same.
-fn assert_same_maps(a: &Map, b: &Map) {
-    assert_eq!(a.scans(), b.scans());
-    let (la, lb): (Vec<_>, Vec<_>) = (a.layers().collect(), b.layers().collect());
-    assert_eq!(la.len(), lb.len());
-    for ((l1, g1), (l2, g2)) in la.iter().zip(&lb) {
-        assert_eq!(l1.name(), l2.name());
-        let keys = g1.sorted_keys();
-        assert_eq!(keys, g2.sorted_keys(), "layer {}: blocks differ", l1.name());
-        for k in keys {
-            let (x, y) = (g1.block(k).unwrap(), g2.block(k).unwrap());
-            assert!(
-                x.cells().flatten().zip(y.cells().flatten()).all(|(p, q)| p.to_bits() == q.to_bits()),
-                "layer {}: block differs",
-                l1.name()
-            );
-        }
-    }
-}
-
-fn call_service(name: &str) -> String {
-    let out = Command::new("rosservice").args(["call", name]).output().expect("rosservice");
-    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "rosservice call {name}: {text}");
-    text
 }
 
 #[test]
@@ -73,9 +44,9 @@ fn play_semantickitti_into_node_and_save_the_offline_map() {
             ("map_file", saved.to_str().unwrap()),
         ],
     );
-    let semantic = Latest::<MarkerArray>::new("/semantic_map");
-    let traversability = Latest::<MarkerArray>::new("/traversability_map");
-    let coupled = Latest::<MarkerArray>::new("/semantic_traversability_map");
+    let semantic = Markers::new("/semantic_map");
+    let traversability = Markers::new("/traversability_map");
+    let coupled = Markers::new("/semantic_traversability_map");
     let mut mapper =
         Proc::spawn(env!("CARGO_BIN_EXE_mlmap_node"), &["__name:=test_mlmap_node", "cloud_in:=/test_kitti/cloud"]);
     wait_for_node(node, Duration::from_secs(20));
@@ -90,9 +61,9 @@ fn play_semantickitti_into_node_and_save_the_offline_map() {
     assert!(mapper.alive(), "mlmap_node died");
     eprintln!("semantic markers {got}, offline occupied cells {want}");
     assert_eq!(got, want);
-    let trav = traversability.get().map_or(0, |m| cube_count(&m));
+    let trav = traversability.cube_count();
     assert!(trav > 1000, "traversability markers: {trav}");
-    assert!(coupled.get().is_some_and(|m| cube_count(&m) > 1000));
+    assert!(coupled.cube_count() > 1000);
 
     let said = call_service(&format!("{node}/save_map"));
     assert!(said.contains("success: True"), "{said}");
@@ -126,7 +97,7 @@ fn malformed_clouds_leave_the_node_alive_and_the_map_untouched() {
             ("map_file", saved.to_str().unwrap()),
         ],
     );
-    let markers = Latest::<MarkerArray>::new("/test_robust/semantic");
+    let markers = Markers::new("/test_robust/semantic");
     let mut mapper =
         Proc::spawn(env!("CARGO_BIN_EXE_mlmap_node"), &["__name:=test_robust_node", "cloud_in:=/test_robust/cloud"]);
     wait_for_node(node, Duration::from_secs(20));
@@ -169,10 +140,10 @@ fn malformed_clouds_leave_the_node_alive_and_the_map_untouched() {
 
     clouds.send(good).unwrap();
     let deadline = std::time::Instant::now() + Duration::from_secs(20);
-    while markers.get().is_none_or(|m| cube_count(&m) == 0) && std::time::Instant::now() < deadline {
+    while markers.cube_count() == 0 && std::time::Instant::now() < deadline {
         std::thread::sleep(Duration::from_millis(100));
     }
-    assert!(markers.get().is_some_and(|m| cube_count(&m) > 0), "the good cloud after the bad ones was not mapped");
+    assert!(markers.cube_count() > 0, "the good cloud after the bad ones was not mapped");
     call_service(&format!("{node}/save_map"));
     let live = mlmap::setup::load_map(&saved).unwrap();
     assert_eq!(live.scans(), 1, "only the good cloud is in the map");

@@ -128,8 +128,7 @@ fn a_registered_kind_maps_saves_exports_and_draws() {
     let drawings: Vec<(&str, &Drawing)> = topics.iter().map(|t| (t.topic.as_str(), &t.drawing)).collect();
     assert!(matches!(drawings[..], [("/density_map", Drawing::Field), ("~density_variance_map", Drawing::Variance)]));
     for t in &topics {
-        let mut variance_max = 0.0;
-        let cubes = draw(&t.drawing, &map, layer, &mut variance_max, (0.0, 0.0));
+        let cubes = draw(&t.drawing, &map, layer, (0.0, 0.0));
         assert_eq!(cubes.len(), known.len(), "{}", t.topic);
         let array = marker_array(&cubes, 0.2, "map", rosrust::Time::default());
         assert_eq!(cube_count(&array), known.len());

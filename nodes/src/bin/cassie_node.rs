@@ -1,18 +1,19 @@
 //! `cassie_node`: MultiLayerMapping's live node for the Cassie robot.
 //! Subscribes to `/labeled_pointcloud` and `/labeled_pointcloud_traversability`
-//! (`sensor_msgs/PointCloud`, the label in `channels[0]`), transforms each cloud
-//! into `static_frame` (default `/odom`) with TF at its stamp, and maps the
-//! first into the semantic layer and the second into the traversability layer.
-//! As the original, semantic labels 0, 1, 7, 8, 9, 11, 12 and 13 (free, water,
-//! car, person, bike, stair, traffic sign, sky in the NCLT set) are dropped.
+//! (`sensor_msgs/PointCloud`, the label in `channels[0]`) and transforms each
+//! cloud into `static_frame` (default `/odom`) with TF at its stamp. One map
+//! takes both: the labelled cloud updates the semantic layer and, through the
+//! coupling, `semantic_traversability` on the same cells; the traversability
+//! cloud updates `traversability` and `semantic_traversability` (see
+//! [`mlmap::original`]). As the original, semantic labels 0, 1, 7, 8, 9, 11,
+//! 12 and 13 (free, water, car, person, bike, stair, traffic sign, sky in the
+//! NCLT set) are dropped.
 //!
-//! The two clouds come separately, so the layers live in two maps: the
-//! semantic one (`topic`, default `/semantic_map`; services `~save_map`,
-//! `~reset`) and the traversability one (`/traversability_map`; services
-//! `~traversability/save_map`, `~traversability/reset`).
+//! Markers: `topic` (default `/semantic_map`), `/traversability_map`,
+//! `/semantic_traversability_map`; services `~save_map`, `~reset`, `~stats`.
 
 use anyhow::anyhow;
-use mlmap::config::RawConfig;
+use mlmap::original::Executable;
 use mlmap_core::Scan;
 use mlmap_core::TRAVERSABILITY;
 use mlmap_nodes::ingest::Placement;
@@ -51,48 +52,43 @@ fn describe(cloud: &PointCloud) -> String {
 
 fn main() {
     run_node("cassie_node", || {
-        let cfg = params::node_config()?;
-        let mut semantic_cfg = cfg.clone();
-        if !cfg.has("layers") {
-            semantic_cfg.load_str("layers: [{type: semantic}]", "cassie_node semantic layer")?;
+        let mut cfg = params::node_config()?;
+        if !cfg.has("topic") {
+            cfg.load_str("topic: /semantic_map", "cassie_node default topic")?;
         }
-        let mut trav_cfg: RawConfig = cfg.clone();
-        trav_cfg.load_str(
-            "layers: [{type: traversability, name: traversability, sources: [network]}]\ntopic: /traversability_map",
-            "cassie_node traversability layer",
-        )?;
-        let (semantic, _s1) = MapServer::start(mlmap::setup::new_map(&semantic_cfg)?, &semantic_cfg, "odom")?;
-        let (traversability, _s2) =
-            MapServer::start_with_services(mlmap::setup::new_map(&trav_cfg)?, &trav_cfg, "odom", "~traversability/")?;
+        mlmap::original::apply(&mut cfg, Executable::Cassie)?;
+        let (server, _services) = MapServer::start(mlmap::setup::new_map(&cfg)?, &cfg, "odom")?;
         let mut place = Placement::from_config(&cfg, "odom", Vec::new());
         place.map_frame = frame_name(cfg.str_or("static_frame", "/odom")).to_string();
         let tf = TfListener::new()?;
 
-        let (tf1, place1) = (tf.clone(), place.clone());
+        let (tf1, place1, semantic) = (tf.clone(), place.clone(), server.clone());
         let _semantic_sub = rosrust::subscribe("/labeled_pointcloud", 10, move |cloud: PointCloud| {
+            semantic.received();
             match scan_of(&cloud, &tf1, &place1) {
                 Ok((mut scan, values)) => {
                     let keep: Vec<usize> =
                         (0..values.len()).filter(|&i| !DROPPED_CLASSES.contains(&(values[i] as u32))).collect();
                     scan.points = keep.iter().map(|&i| scan.points[i]).collect();
                     scan.labels = Some(keep.iter().map(|&i| values[i] as u32).collect());
-                    semantic.insert(&scan, &describe(&cloud));
+                    semantic.insert(&scan, &describe(&cloud), cloud.header.stamp);
                 }
                 Err(e) => {
-                    rosrust::ros_err!("{} dropped: {e:#}; the map is unchanged", describe(&cloud));
+                    semantic.dropped(&describe(&cloud), &format!("{e:#}"));
                 }
             }
         })
         .map_err(|e| anyhow!("cannot subscribe to /labeled_pointcloud: {e}"))?;
         let _traversability_sub =
             rosrust::subscribe("/labeled_pointcloud_traversability", 10, move |cloud: PointCloud| {
+                server.received();
                 match scan_of(&cloud, &tf, &place) {
                     Ok((mut scan, values)) => {
                         scan.set_field(TRAVERSABILITY, Some(values));
-                        traversability.insert(&scan, &describe(&cloud));
+                        server.insert(&scan, &describe(&cloud), cloud.header.stamp);
                     }
                     Err(e) => {
-                        rosrust::ros_err!("{} dropped: {e:#}; the map is unchanged", describe(&cloud));
+                        server.dropped(&describe(&cloud), &format!("{e:#}"));
                     }
                 }
             })

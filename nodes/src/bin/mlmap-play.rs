@@ -17,7 +17,9 @@ use clap::Parser;
 use mlmap_nodes::cloud::encode;
 use mlmap_nodes::msg::geometry_msgs::TransformStamped;
 use mlmap_nodes::msg::sensor_msgs::PointCloud2;
+use mlmap_nodes::msg::std_srvs::{Trigger, TriggerReq};
 use mlmap_nodes::msg::tf2_msgs::TFMessage;
+use mlmap_nodes::msg::visualization_msgs::MarkerArray;
 
 #[derive(Parser)]
 #[command(name = "mlmap play", about = "Publish a dataset as PointCloud2 + TF (needs a ROS master)")]
@@ -46,6 +48,43 @@ struct Args {
     /// Seconds to wait for a subscriber before publishing (0: do not wait).
     #[arg(long, default_value_t = 10.0)]
     wait: f64,
+    /// Subscribe to every MarkerArray topic on the master while playing, as
+    /// RViz showing everything would (for benchmarks).
+    #[arg(long)]
+    subscribe_markers: bool,
+    /// After playing, wait for this node's markers to catch up and print the
+    /// JSON of its `~stats` service (e.g. /mlmap_node).
+    #[arg(long, value_name = "NODE")]
+    stats: Option<String>,
+}
+
+/// Subscribes to every `visualization_msgs/MarkerArray` topic the master knows.
+fn subscribe_markers() -> Result<Vec<rosrust::Subscriber>> {
+    let topics = rosrust::topics().map_err(|e| anyhow!("cannot list topics: {e}"))?;
+    let arrays: Vec<String> =
+        topics.into_iter().filter(|t| t.datatype == "visualization_msgs/MarkerArray").map(|t| t.name).collect();
+    rosrust::ros_info!("subscribing to {} marker topics: {}", arrays.len(), arrays.join(", "));
+    arrays
+        .iter()
+        .map(|t| rosrust::subscribe(t, 100, |_: MarkerArray| {}).map_err(|e| anyhow!("subscribe {t}: {e}")))
+        .collect()
+}
+
+/// The node's `~stats` once its markers have caught up with every cloud it mapped.
+fn node_stats(node: &str, scans: usize) -> Result<String> {
+    let name = format!("{}/stats", node.trim_end_matches('/'));
+    let client = rosrust::client::<Trigger>(&name).map_err(|e| anyhow!("{name}: {e}"))?;
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        let reply = client.req(&TriggerReq {}).map_err(|e| anyhow!("{name}: {e}"))?.map_err(|e| anyhow!("{name}: {e}"))?;
+        let v: serde_json::Value = serde_json::from_str(&reply.message).map_err(|e| anyhow!("{name}: {e}"))?;
+        let settled = v["received"].as_u64() == Some(scans as u64)
+            && v["latency_samples"].as_u64() == v["mapped"].as_u64();
+        if settled || Instant::now() > deadline {
+            return Ok(reply.message);
+        }
+        std::thread::sleep(Duration::from_millis(500));
+    }
 }
 
 fn stamp_after(start: rosrust::Time, seconds: f64) -> rosrust::Time {
@@ -69,6 +108,11 @@ fn run(args: Args) -> Result<()> {
         tf.wait_for_subscribers(Some(Duration::from_secs_f64(args.wait)))
             .map_err(|e| anyhow!("no subscriber on /tf after {} s: {e}", args.wait))?;
         std::thread::sleep(Duration::from_millis(300));
+    }
+    let _markers = if args.subscribe_markers { subscribe_markers()? } else { Vec::new() };
+    if args.subscribe_markers {
+        // Let the node see the subscribers (and send the whole, still empty, map) first.
+        std::thread::sleep(Duration::from_secs(1));
     }
     let period = 1.0 / args.rate.max(1e-3);
     let (start, wall) = (rosrust::now(), Instant::now());
@@ -106,6 +150,9 @@ fn run(args: Args) -> Result<()> {
     }
     // Let the last messages drain before the connections close.
     std::thread::sleep(Duration::from_secs(1));
+    if let Some(node) = &args.stats {
+        println!("{}", node_stats(node, scans.len())?);
+    }
     Ok(())
 }
 

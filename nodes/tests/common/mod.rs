@@ -9,7 +9,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 use std::time::{Duration, Instant};
 
-use mlmap_nodes::markers::cube_count;
+use mlmap_nodes::markers::Scene;
 use mlmap_nodes::msg::visualization_msgs::MarkerArray;
 
 pub fn repo() -> PathBuf {
@@ -75,6 +75,27 @@ impl Drop for Proc {
     }
 }
 
+/// `roslaunch mlmap <args>` in the ROS environment of `scripts/ros-env.sh`.
+pub fn launch(args: &str) -> Proc {
+    Proc::spawn("bash", &["-c", &format!(". scripts/ros-env.sh; exec roslaunch mlmap {args}")])
+}
+
+/// Sets a global parameter for the life of the guard, then deletes it.
+pub struct GlobalParam(&'static str);
+
+impl GlobalParam {
+    pub fn set(name: &'static str, value: &str) -> Self {
+        run("rosparam", &["set", name, value]);
+        GlobalParam(name)
+    }
+}
+
+impl Drop for GlobalParam {
+    fn drop(&mut self) {
+        let _ = Command::new("rosparam").args(["delete", self.0]).stderr(Stdio::null()).status();
+    }
+}
+
 pub fn run(program: &str, args: &[&str]) {
     let status = Command::new(program).args(args).current_dir(repo()).status().expect(program);
     assert!(status.success(), "{program} {args:?} failed: {status}");
@@ -110,20 +131,83 @@ impl<T: rosrust::Message> Latest<T> {
     }
 }
 
+/// What a display subscribed to a marker topic shows: every array received, added up.
+pub struct Markers {
+    scene: Arc<Mutex<Scene>>,
+    _sub: rosrust::Subscriber,
+}
+
+impl Markers {
+    pub fn new(topic: &str) -> Self {
+        let scene: Arc<Mutex<Scene>> = Arc::default();
+        let s = scene.clone();
+        let sub = rosrust::subscribe(topic, 100, move |m: MarkerArray| s.lock().unwrap().apply(&m)).expect("subscribe");
+        Markers { scene, _sub: sub }
+    }
+
+    pub fn scene(&self) -> Scene {
+        self.scene.lock().unwrap().clone()
+    }
+
+    pub fn cube_count(&self) -> usize {
+        self.scene.lock().unwrap().cube_count()
+    }
+
+    /// The scene once it shows cubes (panics after `timeout`).
+    pub fn wait_nonempty(&self, timeout: Duration) -> Scene {
+        let deadline = Instant::now() + timeout;
+        while Instant::now() < deadline {
+            if self.cube_count() > 0 {
+                return self.scene();
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        panic!("no markers in {timeout:?}");
+    }
+}
+
 /// Waits until the cube count of `markers` has not changed for `quiet`.
-pub fn settled_count(markers: &Latest<MarkerArray>, quiet: Duration, timeout: Duration) -> usize {
+pub fn settled_count(markers: &Markers, quiet: Duration, timeout: Duration) -> usize {
     let deadline = Instant::now() + timeout;
     let mut last = (usize::MAX, Instant::now());
     while Instant::now() < deadline {
-        let n = markers.get().map_or(usize::MAX, |m| cube_count(&m));
+        let n = markers.cube_count();
         if n != last.0 {
             last = (n, Instant::now());
-        } else if n != usize::MAX && last.1.elapsed() >= quiet {
+        } else if n > 0 && last.1.elapsed() >= quiet {
             return n;
         }
         std::thread::sleep(Duration::from_millis(100));
     }
     last.0
+}
+
+/// Calls a `std_srvs/Trigger` service with Debian's `rosservice`; its output.
+pub fn call_service(name: &str) -> String {
+    let out = Command::new("rosservice").args(["call", name]).output().expect("rosservice");
+    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "rosservice call {name}: {text}");
+    text
+}
+
+/// Every layer's blocks and statistics are the same, bit for bit.
+pub fn assert_same_maps(a: &mlmap_core::Map, b: &mlmap_core::Map) {
+    assert_eq!(a.scans(), b.scans());
+    let (la, lb): (Vec<_>, Vec<_>) = (a.layers().collect(), b.layers().collect());
+    assert_eq!(la.len(), lb.len());
+    for ((l1, g1), (l2, g2)) in la.iter().zip(&lb) {
+        assert_eq!(l1.name(), l2.name());
+        let keys = g1.sorted_keys();
+        assert_eq!(keys, g2.sorted_keys(), "layer {}: blocks differ", l1.name());
+        for k in keys {
+            let (x, y) = (g1.block(k).unwrap(), g2.block(k).unwrap());
+            assert!(
+                x.cells().flatten().zip(y.cells().flatten()).all(|(p, q)| p.to_bits() == q.to_bits()),
+                "layer {}: block differs",
+                l1.name()
+            );
+        }
+    }
 }
 
 /// Waits until a node is registered with the master.
