@@ -92,6 +92,9 @@ void set_occupancy_thres(Tree& tree, double probability);
 
 std::unique_ptr<std::string> serialize_binary(const Tree& tree);
 std::unique_ptr<std::string> serialize_full(const Tree& tree);
+// The bodies alone, without the text header: writeBinaryData / writeData.
+std::unique_ptr<std::string> serialize_binary_body(const Tree& tree);
+std::unique_ptr<std::string> serialize_full_body(const Tree& tree);
 std::unique_ptr<Tree> deserialize_binary(rust::Slice<const uint8_t> body, double resolution,
                                          size_t expected_nodes);
 std::unique_ptr<Tree> deserialize_full(rust::Slice<const uint8_t> body, double resolution,

@@ -43,6 +43,11 @@ pub enum Error {
     #[error("{} holds an octree of type {tree_type:?}, expected {expected}", path.display())]
     UnsupportedTreeType { path: PathBuf, tree_type: String, expected: &'static str },
 
+    /// Tree data from memory (an `octomap_msgs/Octomap` message's `data`) that is not a
+    /// well-formed body of the expected encoding.
+    #[error("the {encoding} OctoMap tree data is not readable: {reason}")]
+    CorruptData { encoding: &'static str, reason: String },
+
     /// liboctomap threw a C++ exception (for example out of memory).
     #[error("liboctomap failed while {action}: {message}")]
     Octomap { action: String, message: String },

@@ -60,6 +60,8 @@ mod bridge {
 
         fn serialize_binary(tree: &Tree) -> Result<UniquePtr<CxxString>>;
         fn serialize_full(tree: &Tree) -> Result<UniquePtr<CxxString>>;
+        fn serialize_binary_body(tree: &Tree) -> Result<UniquePtr<CxxString>>;
+        fn serialize_full_body(tree: &Tree) -> Result<UniquePtr<CxxString>>;
         fn deserialize_binary(body: &[u8], resolution: f64, expected_nodes: usize) -> Result<UniquePtr<Tree>>;
         fn deserialize_full(
             body: &[u8],

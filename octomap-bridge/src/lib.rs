@@ -5,7 +5,8 @@
 //! (`insertPointCloud`) as the baseline mapper, and saving maps that OctoMap's tools and
 //! viewers open. This crate exposes just that: [`OcTree`] and [`ColorOcTree`] with
 //! setting and searching occupancy, inserting a scan, listing leaves, pruning, OctoMap's
-//! sensor model, and `.bt` / `.ot` reading and writing. Files are read and checked in
+//! sensor model, and `.bt` / `.ot` reading and writing, of files or of their bodies in
+//! memory (the `data` of an `octomap_msgs/Octomap` message). Files are read and checked in
 //! Rust before liboctomap parses them, so a missing, truncated or corrupt file is an
 //! [`Error`] naming the path, never a crash. liboctomap prints progress messages to
 //! stdout and stderr; nothing here depends on them.

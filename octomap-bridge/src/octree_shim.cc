@@ -224,6 +224,22 @@ std::unique_ptr<std::string> serialize_full(const Tree& tree) {
   return std::make_unique<std::string>(stream.str());
 }
 
+std::unique_ptr<std::string> serialize_binary_body(const Tree& tree) {
+  std::ostringstream stream;
+  if (!tree.occupancy().writeBinaryData(stream)) {
+    throw std::runtime_error("writeBinaryData failed");
+  }
+  return std::make_unique<std::string>(stream.str());
+}
+
+std::unique_ptr<std::string> serialize_full_body(const Tree& tree) {
+  std::ostringstream stream;
+  if (!tree.occupancy().writeData(stream)) {
+    throw std::runtime_error("writeData failed");
+  }
+  return std::make_unique<std::string>(stream.str());
+}
+
 std::unique_ptr<Tree> deserialize_binary(rust::Slice<const uint8_t> body, double resolution,
                                          size_t expected_nodes) {
   return read_body<octomap::OcTree>(body, resolution, expected_nodes, /*binary=*/true);

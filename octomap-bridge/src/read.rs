@@ -1,6 +1,7 @@
-//! Loading `.bt` and `.ot` files. The whole file is read and checked in Rust (header,
-//! then the node structure), and only a body known to be well formed is handed to
-//! liboctomap's `readBinaryData` / `readData`.
+//! Loading `.bt` and `.ot` files, or their bodies from memory (an `octomap_msgs/Octomap`
+//! message's `data`). The whole file is read and checked in Rust (header, then the node
+//! structure), and only a body known to be well formed is handed to liboctomap's
+//! `readBinaryData` / `readData`.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -30,6 +31,26 @@ impl OcTree {
             Encoding::Binary => file.read_binary(),
             Encoding::Full => Err(file.corrupt("it is an .ot file; read it with AnyTree::read_ot")),
         }
+    }
+}
+
+impl OcTree {
+    /// Reads a tree from the body of a `.bt` file without its text header, as
+    /// octomap_msgs' `binaryMsgToMap` does with a binary message's `data` (liboctomap's
+    /// `readBinaryData`). Leaves come back as in [`read_bt`](OcTree::read_bt).
+    pub fn from_binary_data(data: &[u8], resolution: f64) -> Result<OcTree, Error> {
+        check_resolution(resolution)?;
+        decode_binary(data, resolution, None).map_err(|reason| Error::CorruptData { encoding: "binary", reason })
+    }
+}
+
+impl<K: TreeKind> Tree<K> {
+    /// Reads a tree of kind `K` from the body of an `.ot` file without its text header, as
+    /// octomap_msgs' `fullMsgToMap` does with a full message's `data` (liboctomap's
+    /// `readData`); the message's `id` says which kind it is.
+    pub fn from_full_data(data: &[u8], resolution: f64) -> Result<Self, Error> {
+        check_resolution(resolution)?;
+        decode_full::<K>(data, resolution, None).map_err(|reason| Error::CorruptData { encoding: "full", reason })
     }
 }
 
@@ -88,46 +109,69 @@ impl OctomapFile {
         Error::UnsupportedTreeType { path: self.path.clone(), tree_type: self.header.tree_type.clone(), expected }
     }
 
-    /// Fails unless the body holds exactly the number of nodes the header announces.
-    fn check_node_count(&self, counted: Result<usize, String>) -> Result<(), Error> {
-        if self.header.size == 0 {
-            // liboctomap reads no body at all for an empty tree.
-            return Ok(());
-        }
-        let counted = counted.map_err(|reason| self.corrupt(reason))?;
-        if counted != self.header.size {
-            return Err(self.corrupt(format!(
-                "the header announces {} nodes but the tree data holds {counted}",
-                self.header.size
-            )));
-        }
-        Ok(())
-    }
-
     fn read_binary(&self) -> Result<OcTree, Error> {
         if self.header.tree_type != Occupancy::TYPE_NAME {
             return Err(self.unsupported("OcTree (the only type read from .bt files)"));
         }
-        self.check_node_count(count_binary_nodes(self.body()))?;
-        let native = ffi::deserialize_binary(self.body(), self.header.resolution, self.header.size)
-            .map_err(|exception| self.corrupt(format!("liboctomap: {}", exception.what())))?;
-        Ok(Tree::from_native(native))
+        decode_binary(self.body(), self.header.resolution, Some(self.header.size))
+            .map_err(|reason| self.corrupt(reason))
     }
 
     fn read_full(&self) -> Result<AnyTree, Error> {
-        let colored = match self.header.tree_type.as_str() {
-            "OcTree" => false,
-            "ColorOcTree" => true,
+        let (resolution, size) = (self.header.resolution, Some(self.header.size));
+        let tree = match self.header.tree_type.as_str() {
+            "OcTree" => decode_full::<Occupancy>(self.body(), resolution, size).map(AnyTree::OcTree),
+            "ColorOcTree" => decode_full::<Colored>(self.body(), resolution, size).map(AnyTree::ColorOcTree),
             _ => return Err(self.unsupported("OcTree or ColorOcTree")),
         };
-        let value_bytes = if colored { COLOR_OCTREE_VALUE_BYTES } else { OCTREE_VALUE_BYTES };
-        self.check_node_count(count_full_nodes(self.body(), value_bytes))?;
-        let native = ffi::deserialize_full(self.body(), self.header.resolution, colored, self.header.size)
-            .map_err(|exception| self.corrupt(format!("liboctomap: {}", exception.what())))?;
-        Ok(if colored {
-            AnyTree::ColorOcTree(Tree::from_native(native))
-        } else {
-            AnyTree::OcTree(Tree::from_native(native))
-        })
+        tree.map_err(|reason| self.corrupt(reason))
     }
+}
+
+fn check_resolution(resolution: f64) -> Result<(), Error> {
+    if resolution.is_finite() && resolution > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::InvalidResolution(resolution))
+    }
+}
+
+/// The number of nodes a body must hold: what the file header announces, or for data
+/// without a header what the body itself holds.
+fn node_count(
+    counted: impl FnOnce() -> Result<usize, String>,
+    body: &[u8],
+    announced: Option<usize>,
+) -> Result<usize, String> {
+    match announced {
+        // liboctomap reads no body at all for an empty tree.
+        Some(0) => Ok(0),
+        // ...and writes none: octomap_msgs sends an empty tree as empty data.
+        None if body.is_empty() => Ok(0),
+        None => counted(),
+        Some(announced) => {
+            let counted = counted()?;
+            if counted != announced {
+                return Err(format!("the header announces {announced} nodes but the tree data holds {counted}"));
+            }
+            Ok(announced)
+        }
+    }
+}
+
+/// Checks a `.bt` body and has liboctomap read it.
+fn decode_binary(body: &[u8], resolution: f64, announced: Option<usize>) -> Result<OcTree, String> {
+    let nodes = node_count(|| count_binary_nodes(body), body, announced)?;
+    let native = ffi::deserialize_binary(body, resolution, nodes)
+        .map_err(|exception| format!("liboctomap: {}", exception.what()))?;
+    Ok(Tree::from_native(native))
+}
+
+/// Checks an `.ot` body of a `K` tree and has liboctomap read it.
+fn decode_full<K: TreeKind>(body: &[u8], resolution: f64, announced: Option<usize>) -> Result<Tree<K>, String> {
+    let value_bytes = if K::COLORED { COLOR_OCTREE_VALUE_BYTES } else { OCTREE_VALUE_BYTES };
+    let nodes = node_count(|| count_full_nodes(body, value_bytes), body, announced)?;
+    let native = ffi::deserialize_full(body, resolution, K::COLORED, nodes)
+        .map_err(|exception| format!("liboctomap: {}", exception.what()))?;
+    Ok(Tree::from_native(native))
 }

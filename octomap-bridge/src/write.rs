@@ -1,4 +1,5 @@
-//! Saving trees as `.bt` and `.ot` files. liboctomap serialises into memory and Rust
+//! Saving trees as `.bt` and `.ot` files, or their bodies in memory (what an
+//! `octomap_msgs/Octomap` message carries). liboctomap serialises into memory and Rust
 //! writes the file, so a failure is an `io::Error` naming the path.
 
 use std::fs;
@@ -21,6 +22,15 @@ impl OcTree {
             .map_err(|exception| Error::octomap(describe("writing", path), exception))?;
         write_file(path, bytes.as_bytes())
     }
+
+    /// The body of a `.bt` file without its text header: liboctomap's `writeBinaryData`,
+    /// which octomap_msgs' `binaryMapToMsg` puts in a binary message's `data`. Read it
+    /// back with [`from_binary_data`](OcTree::from_binary_data).
+    pub fn binary_data(&self) -> Result<Vec<u8>, Error> {
+        let bytes = ffi::serialize_binary_body(self.native())
+            .map_err(|exception| Error::octomap("serialising the binary tree data", exception))?;
+        Ok(bytes.as_bytes().to_vec())
+    }
 }
 
 impl<K: TreeKind> Tree<K> {
@@ -33,6 +43,17 @@ impl<K: TreeKind> Tree<K> {
         let bytes = ffi::serialize_full(self.native())
             .map_err(|exception| Error::octomap(describe("writing", path), exception))?;
         write_file(path, bytes.as_bytes())
+    }
+
+    /// The body of an `.ot` file without its text header: liboctomap's `writeData`, which
+    /// octomap_msgs' `fullMapToMsg` puts in a full message's `data`. Refreshes inner nodes
+    /// first, as [`write_ot`](Self::write_ot) does. Read it back with
+    /// [`from_full_data`](Tree::from_full_data).
+    pub fn full_data(&mut self) -> Result<Vec<u8>, Error> {
+        self.refresh_inner_nodes();
+        let bytes = ffi::serialize_full_body(self.native())
+            .map_err(|exception| Error::octomap("serialising the full tree data", exception))?;
+        Ok(bytes.as_bytes().to_vec())
     }
 }
 
