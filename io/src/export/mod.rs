@@ -39,7 +39,7 @@ use anyhow::{anyhow, bail, Result};
 use mlmap_core::{CellIndex, CellKind, CellState, CellValue, Layer, LayerGrid, Map};
 use serde::Serialize;
 
-pub use octree::{color_tree, log_odds_of, occupancy_call, occupancy_tree, OCCUPANCY_CLAMP};
+pub use octree::{color_tree, layer_occupancy_tree, log_odds_of, occupancy_call, occupancy_tree, OCCUPANCY_CLAMP};
 pub use palette::{resolve_palette, Palette};
 pub use ply::write_ply;
 pub use png::render_png;
@@ -203,10 +203,8 @@ pub fn export(map: &Map, format: Format, options: &ExportOptions, out: &Path) ->
             if format == Format::Bt && field != Field::Occupancy {
                 bail!("a .bt file holds occupancy only; --field {field:?} needs --format ot");
             }
-            let cells = known_cells(map, layer, grid);
-            let res = map.geometry().resolution();
             let (items, palette) = if field == Field::Occupancy {
-                let mut tree = occupancy_tree(res, layer, &cells, map.geometry())?;
+                let mut tree = layer_occupancy_tree(map, layer, grid)?;
                 let n = tree.num_leaves();
                 if format == Format::Bt {
                     tree.write_bt(out)?;
@@ -217,6 +215,8 @@ pub fn export(map: &Map, format: Format, options: &ExportOptions, out: &Path) ->
             } else {
                 let palette =
                     if field == Field::Class { Some(resolve_palette(layer, options.labels.as_deref())?) } else { None };
+                let cells = known_cells(map, layer, grid);
+                let res = map.geometry().resolution();
                 let mut tree = color_tree(res, layer, field, &cells, map.geometry(), palette.as_ref())?;
                 let n = tree.num_leaves();
                 tree.write_ot(out)?;

@@ -5,11 +5,11 @@
 //! centred at `(m + ½)·res`, so each cell is set through its centre.
 
 use anyhow::{bail, Result};
-use mlmap_core::{CellIndex, CellKind, CellState, CellValue, Geometry, Layer};
+use mlmap_core::{CellIndex, CellKind, CellState, CellValue, Geometry, Layer, LayerGrid, Map};
 use octomap_bridge::{ColorOcTree, OcTree, SensorModel};
 
 use super::palette::Palette;
-use super::Field;
+use super::{known_cells, Field};
 use crate::render::{jet, red_green};
 
 /// OctoMap's default clamping thresholds `(min, max)`, as probabilities.
@@ -88,6 +88,13 @@ pub fn occupancy_tree(
     }
     tree.update_inner_occupancy();
     Ok(tree)
+}
+
+/// The `OcTree` of a map layer's FREE and OCCUPIED cells: what `.bt` exports write and
+/// what the nodes publish as `octomap_msgs/Octomap`.
+pub fn layer_occupancy_tree(map: &Map, layer: &dyn Layer, grid: &LayerGrid) -> Result<OcTree> {
+    let cells = known_cells(map, layer, grid);
+    occupancy_tree(map.geometry().resolution(), layer, &cells, map.geometry())
 }
 
 /// A `ColorOcTree` of the layer's known cells, coloured by `field`.
