@@ -15,7 +15,7 @@ APT_PACKAGES=(pkg-config g++ liboctomap-dev octomap-tools
   python3-visualization-msgs python3-tf2-msgs python3-std-srvs
   libsensor-msgs-dev libvisualization-msgs-dev libtf2-msgs-dev libstd-srvs-dev
   rviz xvfb xauth imagemagick libgl1-mesa-dri)
-# Message packages the nodes are generated from (rosrust reads ROSRUST_MSG_PATH,
+# Debian's message packages the nodes are generated from (rosrust reads ROSRUST_MSG_PATH,
 # which .cargo/config.toml points at .build/rosmsg: symlinks, never copies).
 ROS_MSG_PACKAGES=(std_msgs sensor_msgs geometry_msgs visualization_msgs tf2_msgs actionlib_msgs std_srvs)
 ONNXRUNTIME=onnxruntime==1.32.0
@@ -42,6 +42,12 @@ mkdir -p .build/rosmsg
 for p in "${ROS_MSG_PACKAGES[@]}"; do
   [ -d "/usr/share/$p/msg" ] || [ -d "/usr/share/$p/srv" ] || { echo "setup: /usr/share/$p is missing" >&2; exit 1; }
   ln -sfn "/usr/share/$p" ".build/rosmsg/$p"
+done
+# Message packages Debian lacks, defined in the repository (relative links, so the
+# checkout can move).
+REPO_MSG_PACKAGES=(octomap_msgs)
+for p in "${REPO_MSG_PACKAGES[@]}"; do
+  ln -sfn "../../nodes/msg/$p" ".build/rosmsg/$p"
 done
 
 # A catkin-style prefix whose lib/mlmap/ links to the node binaries, so that
