@@ -9,6 +9,7 @@ pub mod drawings;
 pub mod ingest;
 pub mod markers;
 pub mod msg;
+pub mod octomap_topic;
 pub mod params;
 pub mod server;
 pub mod tf;
