@@ -13,6 +13,7 @@ pub mod live;
 pub mod markers;
 pub mod msg;
 pub mod occupancy_server;
+pub mod octomap_topic;
 pub mod params;
 pub mod server;
 pub mod stats;
