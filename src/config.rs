@@ -99,6 +99,7 @@ const KEYS: &[(&str, Ty, &str)] = &[
     ("tf_timeout", Ty::Float, "seconds to wait for a transform (ROS)"),
     ("tf_tolerance", Ty::Float, "seconds a stamp may lie outside TF's samples and take the nearest (ROS; 0 = strict)"),
     ("publish_period", Ty::Float, "least seconds between marker updates; 0 = after every cloud (ROS)"),
+    ("octomap_period", Ty::Float, "least seconds between octomap_binary / octomap_full messages (ROS)"),
     ("map_file", Ty::Str, "where ~save_map writes the native map (ROS)"),
     ("octomap_file", Ty::Str, "where ~save_map writes an OctoMap .bt/.ot as well; empty = none (ROS)"),
     ("min_translation", Ty::Float, "server: skip clouds taken less than this far from the last one (m, ROS)"),

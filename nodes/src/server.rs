@@ -8,6 +8,11 @@
 //! every `publish_period` seconds (default 0: as soon as the last update is
 //! out). A topic nobody subscribes to is not drawn; it is drawn whole when its
 //! first subscriber connects, and a new subscriber is sent every tile.
+//!
+//! A map with an occupancy layer also goes out as `octomap_msgs/Octomap` on
+//! `octomap_binary` and `octomap_full`, as octomap_server publishes it (the
+//! whole tree, so at most every `octomap_period` seconds, default 1, and only
+//! while someone subscribes).
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -16,12 +21,14 @@ use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, Result};
 use mlmap::config::RawConfig;
-use mlmap_core::{BlockKey, InsertReport, Map, Scan};
+use mlmap_core::{BlockKey, CellKind, InsertReport, Map, Scan};
 use mlmap_io::export::{export, ExportOptions, Format};
 
 use crate::drawings::plan;
 use crate::live::LiveDrawing;
+use crate::msg::octomap_msgs::Octomap;
 use crate::msg::std_srvs::{Trigger, TriggerRes};
+use crate::octomap_topic::{octomap_messages, BINARY_TOPIC, FULL_TOPIC};
 use crate::msg::visualization_msgs::MarkerArray;
 use crate::stats::Stats;
 
@@ -36,6 +43,8 @@ struct Pending {
 
 struct Shared {
     map: Mutex<Map>,
+    /// The map changed since the OctoMap topics last looked.
+    changed: std::sync::atomic::AtomicBool,
     pending: Mutex<Pending>,
     stats: Stats,
     files: (PathBuf, Option<PathBuf>),
@@ -57,10 +66,63 @@ struct Topic {
     stale: bool,
 }
 
-fn advertise(topic: &str) -> Result<rosrust::Publisher<MarkerArray>> {
+/// The occupancy layer's OctoMap topics.
+struct OctomapTopics {
+    layer: String,
+    binary: rosrust::Publisher<Octomap>,
+    full: rosrust::Publisher<Octomap>,
+    period: Duration,
+    last: Option<Instant>,
+    /// The map changed since the last messages.
+    dirty: bool,
+    seen: usize,
+}
+
+fn advertise<T: rosrust::Message>(topic: &str) -> Result<rosrust::Publisher<T>> {
     let mut p = rosrust::publish(topic, 8).map_err(|e| anyhow!("cannot advertise {topic}: {e}"))?;
     p.set_latching(true);
     Ok(p)
+}
+
+impl OctomapTopics {
+    fn of(map: &Map, cfg: &RawConfig) -> Result<Option<Self>> {
+        let Some((layer, _)) = map.layers().find(|(l, _)| l.cell_kind() == CellKind::Occupancy) else {
+            return Ok(None);
+        };
+        Ok(Some(OctomapTopics {
+            layer: layer.name().to_string(),
+            binary: advertise(BINARY_TOPIC)?,
+            full: advertise(FULL_TOPIC)?,
+            period: Duration::from_secs_f64(cfg.f64_or("octomap_period", 1.0).max(0.0)),
+            last: None,
+            dirty: true,
+            seen: 0,
+        }))
+    }
+
+    /// Sends both messages when the map changed (or someone new listens) and the period has passed.
+    fn publish_if_due(&mut self, map: &Mutex<Map>, frame: &str) {
+        let n = self.binary.subscriber_count() + self.full.subscriber_count();
+        let newcomer = n > self.seen;
+        self.seen = n;
+        if n == 0 || !(self.dirty || newcomer) || self.last.is_some_and(|t| t.elapsed() < self.period) && !newcomer {
+            return;
+        }
+        let encoded = octomap_messages(&map.lock().expect("map lock"), &self.layer, frame, rosrust::now());
+        (self.dirty, self.last) = (false, Some(Instant::now()));
+        match encoded {
+            Ok((binary, full)) => {
+                for (p, m, topic) in [(&self.binary, binary, BINARY_TOPIC), (&self.full, full, FULL_TOPIC)] {
+                    if let Err(e) = p.send(m) {
+                        rosrust::ros_err!("cannot publish {topic}: {e}");
+                    }
+                }
+            }
+            Err(e) => {
+                rosrust::ros_err!("{e:#}");
+            }
+        }
+    }
 }
 
 impl MapServer {
@@ -79,11 +141,13 @@ impl MapServer {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
+        let octomap = OctomapTopics::of(&map, cfg)?;
         let map_file = cfg.path("map_file").unwrap_or_else(|| PathBuf::from("mlmap_map.mlmap"));
         let octomap_file = cfg.path("octomap_file").filter(|p| !p.as_os_str().is_empty());
         let server = MapServer {
             shared: Arc::new(Shared {
                 map: Mutex::new(map),
+                changed: Default::default(),
                 pending: Mutex::new(Pending::default()),
                 stats: Stats::default(),
                 files: (map_file, octomap_file),
@@ -93,7 +157,7 @@ impl MapServer {
         let services = server.services()?;
         let period = Duration::from_secs_f64(cfg.f64_or("publish_period", 0.0).max(0.0));
         let drawer = server.clone();
-        std::thread::spawn(move || drawer.draw_forever(topics, period));
+        std::thread::spawn(move || drawer.draw_forever(topics, octomap, period));
         Ok((server, services))
     }
 
@@ -137,6 +201,7 @@ impl MapServer {
                 for l in report.layers.iter().filter(|l| l.skipped.is_some()) {
                     rosrust::ros_debug!("{what}: layer `{}` skipped: {}", l.name, l.skipped.as_deref().unwrap_or(""));
                 }
+                self.shared.changed.store(true, std::sync::atomic::Ordering::Relaxed);
                 let mut pending = self.shared.pending.lock().expect("pending lock");
                 pending.blocks.extend(report.touched);
                 pending.stamps.push(stamp);
@@ -158,10 +223,14 @@ impl MapServer {
         false
     }
 
-    fn draw_forever(&self, mut topics: Vec<Topic>, period: Duration) {
+    fn draw_forever(&self, mut topics: Vec<Topic>, mut octomap: Option<OctomapTopics>, period: Duration) {
         let mut last: Option<Instant> = None;
         while rosrust::is_ok() {
             std::thread::sleep(Duration::from_millis(5));
+            if let Some(o) = &mut octomap {
+                o.dirty |= self.shared.changed.swap(false, std::sync::atomic::Ordering::Relaxed);
+                o.publish_if_due(&self.shared.map, &self.frame);
+            }
             let counts: Vec<usize> = topics.iter().map(|t| t.publisher.subscriber_count()).collect();
             let newcomer = topics.iter().zip(&counts).any(|(t, &n)| n > t.seen || (n > 0 && t.stale));
             let due = last.is_none_or(|t| t.elapsed() >= period);
@@ -268,6 +337,7 @@ impl MapServer {
         let resetter = self.clone();
         let reset = rosrust::service::<Trigger, _>("~reset", move |_| {
             resetter.shared.map.lock().expect("map lock").reset();
+            resetter.shared.changed.store(true, std::sync::atomic::Ordering::Relaxed);
             let mut p = resetter.shared.pending.lock().expect("pending lock");
             (p.blocks, p.reset) = (BTreeSet::new(), true);
             Ok(TriggerRes { success: true, message: "map cleared".into() })

@@ -8,6 +8,9 @@ mod common;
 use std::time::Duration;
 
 use common::*;
+use mlmap_io::export::{export, ExportOptions, Format};
+use mlmap_nodes::msg::octomap_msgs::Octomap;
+use octomap_bridge::OcTree;
 
 #[test]
 fn bag_into_server_matches_offline_counts() {
@@ -71,6 +74,7 @@ fn original_launch_and_rosbag_play_give_the_occupancy_map() {
     };
     let occupied = Markers::new("/occupied_cells_vis_array");
     let free = Markers::new("/free_cells_vis_array");
+    let octomap = Latest::<Octomap>::new("/octomap_binary");
     let _sim_time = GlobalParam::set("/use_sim_time", "true");
     let launched = std::fs::read_to_string(repo().join("launch/la3dm_server.launch")).unwrap();
     assert!(launched.contains(r#"type="$(arg method)_server""#) && launched.contains(r#"default="bgkoctomap""#));
@@ -96,4 +100,23 @@ fn original_launch_and_rosbag_play_give_the_occupancy_map() {
     eprintln!("occupied {got_occ} (offline {}), free {got_free} (offline {})", states["occupied"], states["free"]);
     assert!(got_occ > 1000 && got_free > 1000);
     assert_eq!((got_occ, got_free), (states["occupied"], states["free"]));
+
+    // octomap_binary, decoded by liboctomap, is the tree `mlmap export --format bt` writes.
+    let bt = tmp.path().join("offline.bt");
+    export(&map, Format::Bt, &ExportOptions::default(), &bt).unwrap();
+    let want = OcTree::read_bt(&bt).unwrap();
+    let deadline = std::time::Instant::now() + Duration::from_secs(20);
+    let decoded = loop {
+        let m = octomap.get().expect("an octomap_binary message");
+        let data: Vec<u8> = m.data.iter().map(|&b| b as u8).collect();
+        let tree = OcTree::from_binary_data(&data, m.resolution).expect("liboctomap decodes octomap_binary");
+        if tree.num_leaves() == want.num_leaves() || std::time::Instant::now() > deadline {
+            assert!(m.binary && m.id == "OcTree" && m.header.frame_id == "map", "{} {} {}", m.binary, m.id, m.header.frame_id);
+            break tree;
+        }
+        std::thread::sleep(Duration::from_millis(300));
+    };
+    assert_eq!(decoded.resolution(), want.resolution());
+    assert_eq!(decoded.num_leaves(), want.num_leaves());
+    assert_eq!(decoded.binary_data().unwrap(), want.binary_data().unwrap(), "the same tree, bit for bit");
 }

@@ -46,13 +46,7 @@ fn original_static_launch_gives_the_semantic_and_coupled_maps() {
     std::fs::write(&dataset, ORIGINAL_TOY).unwrap();
     let semantic = Markers::new("/semantic_map");
     let coupled = Markers::new("/semantic_traversability_map");
-    let clouds = std::sync::Arc::new(std::sync::Mutex::new(0usize));
-    let seen = clouds.clone();
-    let _clouds = rosrust::subscribe("/point_cloud", 20, move |c: PointCloud2| {
-        assert!(c.fields.iter().any(|f| f.name == "rgb"), "/point_cloud has no rgb");
-        *seen.lock().unwrap() += 1;
-    })
-    .unwrap();
+    let input = Latest::<PointCloud2>::new("/point_cloud");
     let mut node = launch(&format!(
         "semantics_static.launch method_config:={} data_config:={}/ data:={}",
         tmp.path().display(),
@@ -81,7 +75,11 @@ fn original_static_launch_gives_the_semantic_and_coupled_maps() {
     let summary = want.summary();
     assert_eq!(got, summary.layers[0].states["occupied"], "semantic markers = OCCUPIED cells");
     assert!(got_coupled > 10_000, "semantic-traversability markers: {got_coupled}");
-    assert_eq!(*clouds.lock().unwrap(), 12, "every input scan on /point_cloud");
+    // The input scans go out on /point_cloud (latched: the last one stays), coloured by label.
+    let last = input.get().expect("a scan on /point_cloud");
+    let scans = mlmap::datasets::PcdSequence::new(data.clone(), "sim_unstructured_annotated", 12);
+    assert_eq!(last.width as usize, scans.scan(11).unwrap().points.len());
+    assert!(last.fields.iter().any(|f| f.name == "rgb") && last.header.frame_id == "odom");
 }
 
 #[test]
