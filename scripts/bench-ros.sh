@@ -38,4 +38,5 @@ target/release/mlmap_node __name:=bench_mlmap_node cloud_in:=/bench/cloud >"$ROS
 MAPPER=$!
 trap 'kill -INT $MAPPER 2>/dev/null; wait $MAPPER 2>/dev/null || true; [ -n "${ROSCORE:-}" ] && kill -INT $ROSCORE 2>/dev/null; true' EXIT
 target/release/mlmap-play --method "$METHOD" --dataset "$DATASET" "${SETS[@]}" --topic /bench/cloud \
-  --rate "$RATE" --subscribe-markers --stats "$NODE" __name:=bench_play 2>"$ROS_HOME/bench-play.log"
+  --rate "$RATE" --subscribe-markers --stats "$NODE" __name:=bench_play 2>>"$ROS_HOME/bench-play.log" |
+  tee -a "$ROS_HOME/bench-play.log" | grep '^{'

@@ -4,13 +4,13 @@
 //! configuration's `topic`, else the original default); the others are
 //! `/<layer>_map`, with variance maps on `~<layer>_variance_map`.
 //!
-//! A drawing reads the cells of one block at a time ([`block_cells`]), so
-//! live markers are redrawn only where a scan changed the map. A drawn cell
+//! Drawings read the cells of one block at a time ([`block_cells`]), so live
+//! markers are redrawn only where a scan changed the map. A drawn cell
 //! carries the value its colour comes from; colours are given later, from the
 //! drawing's current scale ([`Drawing::colour`]).
 
 use mlmap::config::RawConfig;
-use mlmap_core::{categorical_argmax, BlockKey, CellKind, CellState, Layer, Map, Posterior};
+use mlmap_core::{categorical_argmax, BlockKey, BlockStats, CellKind, CellState, Layer, Map, Posterior};
 use mlmap_io::export::{resolve_palette, Palette};
 use mlmap_io::render::jet;
 
@@ -142,52 +142,86 @@ fn hue(h: f64) -> [f32; 4] {
     [r, g, b, 1.0]
 }
 
-/// The cells of block `key` that `drawing` of `layer` draws, in cell order.
-/// Probability and field layers (and their variance) are drawn only where the
-/// map's first layer of classes, if any, is OCCUPIED, as the original draws
-/// traversability on the semantic surface.
-pub fn block_cells(drawing: &Drawing, map: &Map, layer: &dyn Layer, key: BlockKey) -> Vec<DrawnCell> {
-    let (_, grid) = map.layer(layer.name()).expect("layer of this map");
-    let Some(block) = grid.block(key) else { return Vec::new() };
+/// The states of every cell of one block of `layer` (`None`: unallocated).
+/// A cell with no statistics at all has the state of zero statistics, found
+/// once: most cells of a block a scan reaches have none in most channels.
+fn block_states(layer: &dyn Layer, block: Option<BlockStats>, cells: usize) -> Vec<CellState> {
+    let Some(block) = block else { return vec![layer.state(None); cells] };
+    let zero = layer.state(Some(&vec![0.0; block.channels()]));
+    let mut any = vec![false; cells];
+    for c in (0..block.channels()).filter(|&c| block.has_plane(c)) {
+        for (a, &v) in any.iter_mut().zip(block.plane(c)) {
+            *a |= v != 0.0;
+        }
+    }
+    (0..cells).map(|i| if any[i] { layer.state(Some(&block.cell(i))) } else { zero }).collect()
+}
+
+/// The cells of block `key` that each `(layer, drawing)` draws, in cell order,
+/// each layer's cell states read once for all of them. Probability and field
+/// layers (and their variance) are drawn only where the map's first layer of
+/// classes, if any, is OCCUPIED, as the original draws traversability on the
+/// semantic surface.
+pub fn block_cells(map: &Map, key: BlockKey, drawings: &[(&dyn Layer, &Drawing)]) -> Vec<Vec<DrawnCell>> {
     let geo = map.geometry();
-    let categorical = layer.cell_kind().is_categorical();
-    let surface = if categorical || matches!(drawing, Drawing::Occupied | Drawing::Free) {
-        None
-    } else {
-        map.layers().find(|(l, _)| l.cell_kind().is_categorical()).map(|(l, g)| (l, g.block(key)))
+    let cells = geo.cells_per_block();
+    let block_of = |layer: &dyn Layer| map.layer(layer.name()).and_then(|(_, g)| g.block(key));
+    let surface = map.layers().find(|(l, _)| l.cell_kind().is_categorical()).map(|(l, _)| l);
+    let mut states: Vec<(&str, Vec<CellState>)> = Vec::new();
+    let mut states_of = |layer: &dyn Layer| -> Vec<CellState> {
+        if let Some((_, s)) = states.iter().find(|(n, _)| *n == layer.name()) {
+            return s.clone();
+        }
+        let s = block_states(layer, block_of(layer), cells);
+        states.push((map.layer(layer.name()).expect("a map layer").0.name(), s.clone()));
+        s
     };
     let b = key.coord();
-    let mut out = Vec::new();
-    for (i, stats) in block.cells().enumerate() {
-        let state = layer.state(Some(&stats));
-        let wanted = match drawing {
-            Drawing::Semantic(_) | Drawing::Occupied => state == CellState::Occupied,
-            Drawing::Free => state == CellState::Free,
-            Drawing::Variance if categorical => state == CellState::Occupied,
-            _ => state != CellState::Unknown,
-        };
-        if !wanted {
-            continue;
-        }
-        if let Some((l, sb)) = surface {
-            if l.state(sb.map(|sb| sb.cell(i)).as_deref()) != CellState::Occupied {
-                continue;
+    drawings
+        .iter()
+        .map(|&(layer, drawing)| {
+            let Some(block) = block_of(layer) else { return Vec::new() };
+            let categorical = layer.cell_kind().is_categorical();
+            let on_surface = !categorical && !matches!(drawing, Drawing::Occupied | Drawing::Free);
+            let (own, gate) = match (on_surface, surface) {
+                (true, Some(s)) => (None, Some(states_of(s))),
+                _ => (Some(states_of(layer)), None),
+            };
+            let mut out = Vec::new();
+            for i in 0..cells {
+                let wanted = match (&own, &gate) {
+                    (Some(own), _) => match drawing {
+                        Drawing::Semantic(_) | Drawing::Occupied => own[i] == CellState::Occupied,
+                        Drawing::Free => own[i] == CellState::Free,
+                        Drawing::Variance if categorical => own[i] == CellState::Occupied,
+                        _ => own[i] != CellState::Unknown,
+                    },
+                    (None, Some(gate)) => gate[i] == CellState::Occupied,
+                    (None, None) => unreachable!("either the layer's own states or the surface's"),
+                };
+                if !wanted {
+                    continue;
+                }
+                let stats = block.cell(i);
+                if own.is_none() && layer.state(Some(&stats)) == CellState::Unknown {
+                    continue;
+                }
+                let centre = geo.cell_center(geo.cell_in_block(b, i));
+                let value = match drawing {
+                    Drawing::Semantic(_) => match layer.posterior(&stats) {
+                        Posterior::Categorical { evidence, prior } => categorical_argmax(evidence, prior) as f32,
+                        _ => 0.0,
+                    },
+                    Drawing::Binary | Drawing::Field => layer.value(Some(&stats)).p.unwrap_or(0.0),
+                    Drawing::Variance => layer.value(Some(&stats)).variance.unwrap_or(0.0),
+                    Drawing::Occupied => centre[2] as f32,
+                    Drawing::Free => 0.0,
+                };
+                out.push((centre, value));
             }
-        }
-        let centre = geo.cell_center(geo.cell_in_block(b, i));
-        let value = match drawing {
-            Drawing::Semantic(_) => match layer.posterior(&stats) {
-                Posterior::Categorical { evidence, prior } => categorical_argmax(evidence, prior) as f32,
-                _ => 0.0,
-            },
-            Drawing::Binary | Drawing::Field => layer.value(Some(&stats)).p.unwrap_or(0.0),
-            Drawing::Variance => layer.value(Some(&stats)).variance.unwrap_or(0.0),
-            Drawing::Occupied => centre[2] as f32,
-            Drawing::Free => 0.0,
-        };
-        out.push((centre, value));
-    }
-    out
+            out
+        })
+        .collect()
 }
 
 /// The extent of `values` on a drawing's scale, `None` when empty.
@@ -206,7 +240,7 @@ pub fn extent(kind: ScaleKind, values: impl Iterator<Item = f32>) -> Option<(f64
 pub fn draw(drawing: &Drawing, map: &Map, layer: &dyn Layer, z_range: (f64, f64)) -> Cubes {
     let (_, grid) = map.layer(layer.name()).expect("layer of this map");
     let cells: Vec<DrawnCell> =
-        grid.sorted_keys().into_iter().flat_map(|key| block_cells(drawing, map, layer, key)).collect();
+        grid.sorted_keys().into_iter().flat_map(|key| block_cells(map, key, &[(layer, drawing)]).remove(0)).collect();
     let scale = match drawing {
         Drawing::Occupied if z_range.0 < z_range.1 => z_range,
         _ => extent(drawing.scale_kind(), cells.iter().map(|c| c.1)).unwrap_or((0.0, 1.0)),

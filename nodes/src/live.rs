@@ -1,8 +1,9 @@
 //! One marker topic kept up to date incrementally: the drawn cells of every
 //! block, grouped in tiles, each tile one marker. After a scan, only the
-//! blocks it touched are read again (under the map lock, [`LiveDrawing::extract`]);
-//! building and sending the markers of the tiles that changed happens
-//! outside it ([`LiveDrawing::update`]).
+//! blocks it touched are read again (under the map lock, by the server with
+//! [`crate::drawings::block_cells`]); building the markers of the tiles that
+//! changed happens outside it ([`LiveDrawing::update`]), and a tile whose
+//! cubes and colours came out as last sent is not sent again.
 //!
 //! Colour scales (variance, mean, height) only widen, by a quarter of their
 //! span past what is drawn, so most scans leave them alone; when one must
@@ -10,9 +11,10 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
+use mlmap_core::rng::mix;
 use mlmap_core::{BlockKey, Map};
 
-use crate::drawings::{block_cells, extent, Drawing, ScaleKind};
+use crate::drawings::{extent, DrawnCell, Drawing, ScaleKind};
 use crate::markers::{tile_marker, Cubes, TILE_BLOCKS};
 use crate::msg::visualization_msgs::MarkerArray;
 
@@ -27,10 +29,9 @@ struct Tile {
     extent: Option<(f64, f64)>,
     /// Shown by subscribers (an empty tile sent once as DELETE is not).
     shown: bool,
+    /// Hash of the cubes last sent (positions, 8-bit colours).
+    sent: u64,
 }
-
-/// The cells of some blocks, read under the map lock.
-pub struct Extracted(Vec<(BlockKey, Vec<Kept>)>);
 
 /// One incrementally drawn marker topic.
 pub struct LiveDrawing {
@@ -70,19 +71,6 @@ impl LiveDrawing {
         LiveDrawing { layer, drawing, tiles: BTreeMap::new(), next_id: 0, scale: fixed, fixed }
     }
 
-    /// Reads the drawn cells of `keys` (call with the map locked).
-    pub fn extract(&self, map: &Map, keys: &[BlockKey]) -> Extracted {
-        let (layer, _) = map.layer(&self.layer).expect("topic of a map layer");
-        Extracted(
-            keys.iter()
-                .map(|&key| {
-                    let cells = block_cells(&self.drawing, map, layer, key);
-                    (key, cells.into_iter().map(|(p, v)| ([p[0] as f32, p[1] as f32, p[2] as f32], v)).collect())
-                })
-                .collect(),
-        )
-    }
-
     /// Every block this drawing's layer has, for a full redraw.
     pub fn all_blocks(&self, map: &Map) -> Vec<BlockKey> {
         let (_, grid) = map.layer(&self.layer).expect("topic of a map layer");
@@ -93,9 +81,17 @@ impl LiveDrawing {
 
     /// Takes new cells in; returns the markers of the tiles that changed, or
     /// of every tile when `all` is set or the colour scale had to widen.
-    pub fn update(&mut self, cells: Extracted, all: bool, resolution: f64, frame: &str, stamp: rosrust::Time) -> MarkerArray {
+    pub fn update(
+        &mut self,
+        cells: Vec<(BlockKey, Vec<DrawnCell>)>,
+        all: bool,
+        resolution: f64,
+        frame: &str,
+        stamp: rosrust::Time,
+    ) -> MarkerArray {
         let mut changed: BTreeSet<[i32; 3]> = BTreeSet::new();
-        for (key, kept) in cells.0 {
+        for (key, drawn) in cells {
+            let kept: Vec<Kept> = drawn.into_iter().map(|(p, v)| ([p[0] as f32, p[1] as f32, p[2] as f32], v)).collect();
             let t = tile_of(key);
             let tile = self.tiles.entry(t).or_insert_with(|| {
                 self.next_id += 1;
@@ -126,7 +122,8 @@ impl LiveDrawing {
             }
         }
         let scale = self.scale.unwrap_or((0.0, 1.0));
-        let send: Vec<[i32; 3]> = if all || rescaled {
+        let forced = all || rescaled;
+        let send: Vec<[i32; 3]> = if forced {
             self.tiles.iter().filter(|(t, tile)| tile.shown || changed.contains(*t)).map(|(t, _)| *t).collect()
         } else {
             changed.into_iter().collect()
@@ -141,9 +138,10 @@ impl LiveDrawing {
                     .flatten()
                     .map(|(p, v)| ([p[0] as f64, p[1] as f64, p[2] as f64], self.drawing.colour(*v, scale)))
                     .collect();
-                // An empty tile nobody was shown needs no DELETE.
-                let send = tile.shown || !cubes.is_empty();
-                tile.shown = !cubes.is_empty();
+                let hash = cubes_hash(&cubes);
+                // An empty tile nobody was shown needs no DELETE; an unchanged one no resend.
+                let send = (tile.shown || !cubes.is_empty()) && (forced || hash != tile.sent);
+                (tile.shown, tile.sent) = (!cubes.is_empty(), hash);
                 send.then(|| tile_marker(tile.id, &cubes, resolution, frame, stamp))
             })
             .collect();
@@ -159,11 +157,20 @@ impl LiveDrawing {
             .map(|t| tile_marker(t.id, &[], resolution, frame, stamp))
             .collect();
         for t in self.tiles.values_mut() {
-            (t.blocks, t.extent, t.shown) = (BTreeMap::new(), None, false);
+            (t.blocks, t.extent, t.shown, t.sent) = (BTreeMap::new(), None, false, 0);
         }
         self.scale = self.fixed;
         MarkerArray { markers }
     }
+}
+
+/// What a display would show of `cubes`: positions and colours at 8 bits.
+fn cubes_hash(cubes: &Cubes) -> u64 {
+    cubes.iter().fold(cubes.len() as u64, |h, (p, c)| {
+        let rgba = c.map(|v| (v * 255.0).round() as u8);
+        let h = mix(h ^ (p[0] as f32).to_bits() as u64 ^ ((p[1] as f32).to_bits() as u64) << 32);
+        mix(h ^ (p[2] as f32).to_bits() as u64 ^ (u32::from_le_bytes(rgba) as u64) << 32)
+    })
 }
 
 #[cfg(test)]

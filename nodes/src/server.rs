@@ -3,7 +3,8 @@
 //!
 //! Inserting a scan holds the map lock for the insert only and notes the
 //! blocks it touched. A marker thread then reads the drawn cells of those
-//! blocks (the lock held for that read alone), and builds and sends the
+//! blocks (taking the lock for a few hundred blocks at a time, so an insert
+//! waits for one such read at most), and builds and sends the
 //! markers of the tiles that changed without it ([`crate::live`]), at most
 //! every `publish_period` seconds (default 0: as soon as the last update is
 //! out). A topic nobody subscribes to is not drawn; it is drawn whole when its
@@ -24,13 +25,16 @@ use mlmap::config::RawConfig;
 use mlmap_core::{BlockKey, CellKind, InsertReport, Map, Scan};
 use mlmap_io::export::{export, ExportOptions, Format};
 
-use crate::drawings::plan;
+use crate::drawings::{block_cells, plan, Drawing, DrawnCell};
 use crate::live::LiveDrawing;
 use crate::msg::octomap_msgs::Octomap;
 use crate::msg::std_srvs::{Trigger, TriggerRes};
 use crate::octomap_topic::{octomap_messages, BINARY_TOPIC, FULL_TOPIC};
 use crate::msg::visualization_msgs::MarkerArray;
 use crate::stats::Stats;
+
+/// Blocks read per hold of the map lock while drawing.
+const READ_CHUNK: usize = 512;
 
 /// What the inserts left for the marker thread.
 #[derive(Default)]
@@ -251,47 +255,80 @@ impl MapServer {
         let pending = std::mem::take(&mut *self.shared.pending.lock().expect("pending lock"));
         let blocks: Vec<BlockKey> = pending.blocks.into_iter().collect();
         let (resolution, stamp) = (self.with_map(|m| m.geometry().resolution()), rosrust::now());
-        let mut arrays: Vec<(usize, MarkerArray)> = Vec::new();
-        if pending.reset {
-            for (j, t) in topics.iter_mut().enumerate() {
-                arrays.push((j, t.live.clear(resolution, &self.frame, stamp)));
+        let arrays: Vec<Option<MarkerArray>> = topics
+            .iter_mut()
+            .map(|t| pending.reset.then(|| t.live.clear(resolution, &self.frame, stamp)))
+            .collect();
+        // Read under the lock (every wanted topic in one pass over the blocks), draw without it.
+        let wanted: Vec<usize> = (0..topics.len()).filter(|&j| counts[j] > 0).collect();
+        for (t, _) in topics.iter_mut().zip(counts).filter(|(_, &n)| n == 0) {
+            t.stale |= !blocks.is_empty() || pending.reset;
+        }
+        let mut cells: Vec<Option<Vec<(BlockKey, Vec<DrawnCell>)>>> = (0..topics.len()).map(|_| None).collect();
+        let mut whole = vec![false; topics.len()];
+        let (stale, fresh): (Vec<usize>, Vec<usize>) = wanted.iter().partition(|&&j| topics[j].stale);
+        let mut passes: Vec<(Vec<usize>, Vec<BlockKey>)> = vec![(fresh, blocks.clone())];
+        {
+            let map = self.shared.map.lock().expect("map lock");
+            passes.extend(stale.into_iter().map(|j| (vec![j], topics[j].live.all_blocks(&map))));
+        }
+        for (members, keys) in passes.into_iter().filter(|(m, _)| !m.is_empty()) {
+            let mut per_block: Vec<Vec<Vec<DrawnCell>>> = Vec::with_capacity(keys.len());
+            // The lock is taken per chunk of blocks, so an insert waits for one chunk at most.
+            for chunk in keys.chunks(READ_CHUNK) {
+                let map = self.shared.map.lock().expect("map lock");
+                let drawings: Vec<(&dyn mlmap_core::Layer, &Drawing)> = members
+                    .iter()
+                    .map(|&j| (map.layer(&topics[j].live.layer).expect("topic of a map layer").0, &topics[j].live.drawing))
+                    .collect();
+                per_block.extend(chunk.iter().map(|&key| block_cells(&map, key, &drawings)));
+            }
+            for (k, &j) in members.iter().enumerate() {
+                cells[j] = Some(keys.iter().zip(&per_block).map(|(&key, d)| (key, d[k].clone())).collect());
+                whole[j] = topics[j].stale;
             }
         }
-        // Read under the lock, draw without it.
-        let extracted: Vec<_> = {
-            let map = self.shared.map.lock().expect("map lock");
-            topics
-                .iter_mut()
-                .zip(counts)
-                .map(|(t, &n)| {
-                    if n == 0 {
-                        t.stale |= !blocks.is_empty() || pending.reset;
-                        return None;
+        let extract_ms = start.elapsed().as_secs_f64() * 1e3;
+        // Marker work stays on this one thread: the inserts keep rayon's pool.
+        let frame = &self.frame;
+        let drawn: Vec<(usize, bool)> = topics
+            .iter_mut()
+            .zip(cells)
+            .zip(arrays)
+            .enumerate()
+            .map(|(j, ((t, cells), cleared))| {
+                let mut out: Vec<MarkerArray> = cleared.into_iter().collect();
+                let drew = cells.is_some();
+                if let Some(cells) = cells {
+                    let everything = whole[j] || counts[j] > t.seen;
+                    out.push(t.live.update(cells, everything, resolution, frame, stamp));
+                    t.stale = false;
+                }
+                let mut sent = 0;
+                for array in out.into_iter().filter(|a| !a.markers.is_empty()) {
+                    sent += array.markers.len();
+                    if let Err(e) = t.publisher.send(array) {
+                        rosrust::ros_err!("cannot publish markers of layer `{}`: {e}", t.live.layer);
                     }
-                    let whole = t.stale.then(|| t.live.all_blocks(&map));
-                    Some((t.live.extract(&map, whole.as_deref().unwrap_or(&blocks)), whole.is_some()))
-                })
-                .collect()
-        };
-        let mut published = false;
-        for (j, (t, cells)) in topics.iter_mut().zip(extracted).enumerate() {
-            let Some((cells, whole)) = cells else { continue };
-            let everything = whole || counts[j] > t.seen;
-            arrays.push((j, t.live.update(cells, everything, resolution, &self.frame, stamp)));
-            t.stale = false;
-            published = true;
-        }
+                }
+                (sent, drew)
+            })
+            .collect();
+        let published = drawn.iter().any(|d| d.1);
+        let sent: usize = drawn.iter().map(|d| d.0).sum();
         for (t, &n) in topics.iter_mut().zip(counts) {
             t.seen = n;
         }
-        for (j, array) in arrays.into_iter().filter(|(_, a)| !a.markers.is_empty()) {
-            if let Err(e) = topics[j].publisher.send(array) {
-                rosrust::ros_err!("cannot publish markers of layer `{}`: {e}", topics[j].live.layer);
-            }
-        }
-        if published {
+        // An update that sent nothing (a newcomer to an empty map) is not a marker update.
+        if published && (!pending.stamps.is_empty() || sent > 0) {
             let now = rosrust::now();
             let ms = start.elapsed().as_secs_f64() * 1e3;
+            rosrust::ros_debug!(
+                "markers: {} blocks of {} clouds read in {extract_ms:.1} ms, drawn and sent in {:.1} ms",
+                blocks.len(),
+                pending.stamps.len(),
+                ms - extract_ms
+            );
             let latency = |s: &rosrust::Time| (now.nanos() - s.nanos()) as f64 / 1e6;
             self.shared.stats.markers(ms, pending.stamps.iter().map(latency));
         }
