@@ -15,6 +15,8 @@
     <param name="dir" value="$(arg dir)"/>
     <param name="model" value="$(arg model)"/>
     <param name="num_class" value="14"/>
+    <!-- The committed network labels the synthetic world's 14 classes. -->
+    <param name="label_set" value="synthetic"/>
     <param name="topic" value="/semantic_map"/>
   </node>
 

@@ -41,7 +41,11 @@ fn traversability_only() -> Scan {
 /// Every cell statistic of a layer, in block order.
 fn bits(map: &Map, layer: &str) -> Vec<u32> {
     let (_, grid) = map.layer(layer).unwrap();
-    grid.sorted_keys().into_iter().flat_map(|k| grid.block(k).unwrap().cells().flatten().collect::<Vec<_>>()).map(f32::to_bits).collect()
+    grid.sorted_keys()
+        .into_iter()
+        .flat_map(|k| grid.block(k).unwrap().cells().flatten().collect::<Vec<_>>())
+        .map(f32::to_bits)
+        .collect()
 }
 
 #[test]

@@ -100,8 +100,7 @@ fn labelled_cloud(frame: &str, stamp: rosrust::Time, scan: &Scan) -> PointCloud2
         Some(l) => l.iter().map(|&c| c as f32).collect(),
         None => vec![0.0; points.len()],
     };
-    let rgb: Vec<f32> =
-        labels.iter().map(|&l| f32::from_bits(if l > 1.0 { 0x00_ff00 } else { 0xff_0000 })).collect();
+    let rgb: Vec<f32> = labels.iter().map(|&l| f32::from_bits(if l > 1.0 { 0x00_ff00 } else { 0xff_0000 })).collect();
     encode(frame, stamp, &points, &[("rgb", &rgb), ("label", &labels)])
 }
 

@@ -14,7 +14,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use mlmap_core::rng::mix;
 use mlmap_core::{BlockKey, Map};
 
-use crate::drawings::{extent, DrawnCell, Drawing, ScaleKind};
+use crate::drawings::{extent, Drawing, DrawnCell, ScaleKind};
 use crate::markers::{tile_marker, Cubes, TILE_BLOCKS};
 use crate::msg::visualization_msgs::MarkerArray;
 
@@ -91,7 +91,8 @@ impl LiveDrawing {
     ) -> MarkerArray {
         let mut changed: BTreeSet<[i32; 3]> = BTreeSet::new();
         for (key, drawn) in cells {
-            let kept: Vec<Kept> = drawn.into_iter().map(|(p, v)| ([p[0] as f32, p[1] as f32, p[2] as f32], v)).collect();
+            let kept: Vec<Kept> =
+                drawn.into_iter().map(|(p, v)| ([p[0] as f32, p[1] as f32, p[2] as f32], v)).collect();
             let t = tile_of(key);
             let tile = self.tiles.entry(t).or_insert_with(|| {
                 self.next_id += 1;
@@ -150,12 +151,8 @@ impl LiveDrawing {
 
     /// Forgets every cell; returns the DELETEs of the tiles shown.
     pub fn clear(&mut self, resolution: f64, frame: &str, stamp: rosrust::Time) -> MarkerArray {
-        let markers = self
-            .tiles
-            .values()
-            .filter(|t| t.shown)
-            .map(|t| tile_marker(t.id, &[], resolution, frame, stamp))
-            .collect();
+        let markers =
+            self.tiles.values().filter(|t| t.shown).map(|t| tile_marker(t.id, &[], resolution, frame, stamp)).collect();
         for t in self.tiles.values_mut() {
             (t.blocks, t.extent, t.shown, t.sent) = (BTreeMap::new(), None, false, 0);
         }

@@ -26,7 +26,13 @@ pub const NAMESPACE: &str = "map";
 
 /// One tile's marker: its cubes (ADD), or a DELETE when it has none (RViz
 /// reports an empty CUBE_LIST as an error).
-pub fn tile_marker(id: i32, cubes: &[([f64; 3], [f32; 4])], resolution: f64, frame: &str, stamp: rosrust::Time) -> Marker {
+pub fn tile_marker(
+    id: i32,
+    cubes: &[([f64; 3], [f32; 4])],
+    resolution: f64,
+    frame: &str,
+    stamp: rosrust::Time,
+) -> Marker {
     let mut m = Marker { ns: NAMESPACE.into(), id, type_: Marker::CUBE_LIST as i32, ..Default::default() };
     m.header.frame_id = frame.to_string();
     m.header.stamp = stamp;
@@ -109,7 +115,10 @@ mod tests {
         assert_eq!(scene.cube_count(), 3);
         // A tile redrawn replaces its cubes; an emptied tile is deleted.
         let update = MarkerArray {
-            markers: vec![tile_marker(7, &a[1..], 0.3, "odom", Default::default()), tile_marker(8, &[], 0.3, "odom", Default::default())],
+            markers: vec![
+                tile_marker(7, &a[1..], 0.3, "odom", Default::default()),
+                tile_marker(8, &[], 0.3, "odom", Default::default()),
+            ],
         };
         assert_eq!(update.markers[1].action, Marker::DELETE as i32);
         scene.apply(&update);

@@ -29,8 +29,8 @@ use crate::drawings::{block_cells, plan, Drawing, DrawnCell};
 use crate::live::LiveDrawing;
 use crate::msg::octomap_msgs::Octomap;
 use crate::msg::std_srvs::{Trigger, TriggerRes};
-use crate::octomap_topic::{octomap_messages, BINARY_TOPIC, FULL_TOPIC};
 use crate::msg::visualization_msgs::MarkerArray;
+use crate::octomap_topic::{octomap_messages, BINARY_TOPIC, FULL_TOPIC};
 use crate::stats::Stats;
 
 /// Blocks read per hold of the map lock while drawing.
@@ -52,6 +52,8 @@ struct Shared {
     pending: Mutex<Pending>,
     stats: Stats,
     files: (PathBuf, Option<PathBuf>),
+    /// Layers whose first skipped scan was logged.
+    told_skips: Mutex<BTreeSet<String>>,
 }
 
 /// A live map with its publishers; clone it into callbacks.
@@ -155,6 +157,7 @@ impl MapServer {
                 pending: Mutex::new(Pending::default()),
                 stats: Stats::default(),
                 files: (map_file, octomap_file),
+                told_skips: Mutex::default(),
             }),
             frame: cfg.str_or("frame_id", default_frame).trim_start_matches('/').to_string(),
         };
@@ -202,9 +205,14 @@ impl MapServer {
         match done {
             Ok(report) => {
                 self.shared.stats.mapped(ms);
+                let mut told = self.shared.told_skips.lock().expect("skips lock");
                 for l in report.layers.iter().filter(|l| l.skipped.is_some()) {
-                    rosrust::ros_debug!("{what}: layer `{}` skipped: {}", l.name, l.skipped.as_deref().unwrap_or(""));
+                    if told.insert(l.name.clone()) {
+                        let why = l.skipped.as_deref().unwrap_or("");
+                        rosrust::ros_info!("{what}: layer `{}` left out: {why} (said once per layer)", l.name);
+                    }
                 }
+                drop(told);
                 self.shared.changed.store(true, std::sync::atomic::Ordering::Relaxed);
                 let mut pending = self.shared.pending.lock().expect("pending lock");
                 pending.blocks.extend(report.touched);
@@ -255,10 +263,8 @@ impl MapServer {
         let pending = std::mem::take(&mut *self.shared.pending.lock().expect("pending lock"));
         let blocks: Vec<BlockKey> = pending.blocks.into_iter().collect();
         let (resolution, stamp) = (self.with_map(|m| m.geometry().resolution()), rosrust::now());
-        let arrays: Vec<Option<MarkerArray>> = topics
-            .iter_mut()
-            .map(|t| pending.reset.then(|| t.live.clear(resolution, &self.frame, stamp)))
-            .collect();
+        let arrays: Vec<Option<MarkerArray>> =
+            topics.iter_mut().map(|t| pending.reset.then(|| t.live.clear(resolution, &self.frame, stamp))).collect();
         // Read under the lock (every wanted topic in one pass over the blocks), draw without it.
         let wanted: Vec<usize> = (0..topics.len()).filter(|&j| counts[j] > 0).collect();
         for (t, _) in topics.iter_mut().zip(counts).filter(|(_, &n)| n == 0) {
@@ -279,7 +285,9 @@ impl MapServer {
                 let map = self.shared.map.lock().expect("map lock");
                 let drawings: Vec<(&dyn mlmap_core::Layer, &Drawing)> = members
                     .iter()
-                    .map(|&j| (map.layer(&topics[j].live.layer).expect("topic of a map layer").0, &topics[j].live.drawing))
+                    .map(|&j| {
+                        (map.layer(&topics[j].live.layer).expect("topic of a map layer").0, &topics[j].live.drawing)
+                    })
                     .collect();
                 per_block.extend(chunk.iter().map(|&key| block_cells(&map, key, &drawings)));
             }

@@ -26,7 +26,8 @@ pub struct Stats(Mutex<Counts>);
 pub fn percentiles(samples: &[f64]) -> Value {
     let mut s = samples.to_vec();
     s.sort_by(f64::total_cmp);
-    let rank = |q: f64| if s.is_empty() { 0.0 } else { s[((q * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1] };
+    let rank =
+        |q: f64| if s.is_empty() { 0.0 } else { s[((q * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1] };
     json!({"p50": rank(0.5), "p95": rank(0.95), "max": s.last().copied().unwrap_or(0.0)})
 }
 

@@ -70,7 +70,17 @@ fn labelled_clouds_become_semantic_and_traversability_markers() {
         c
     };
     let road_and_building = [patch(1.0), patch(3.0)].concat();
-    let labels = (0..400).map(|i| if i >= 200 { 5.0 } else if i % 10 < 5 { 2.0 } else { 7.0 }).collect();
+    let labels = (0..400)
+        .map(|i| {
+            if i >= 200 {
+                5.0
+            } else if i % 10 < 5 {
+                2.0
+            } else {
+                7.0
+            }
+        })
+        .collect();
     sem.send(cloud(road_and_building, labels)).unwrap();
     trav.send(cloud(patch(1.0), vec![1.0; 200])).unwrap();
 

@@ -111,7 +111,13 @@ fn original_launch_and_rosbag_play_give_the_occupancy_map() {
         let data: Vec<u8> = m.data.iter().map(|&b| b as u8).collect();
         let tree = OcTree::from_binary_data(&data, m.resolution).expect("liboctomap decodes octomap_binary");
         if tree.num_leaves() == want.num_leaves() || std::time::Instant::now() > deadline {
-            assert!(m.binary && m.id == "OcTree" && m.header.frame_id == "map", "{} {} {}", m.binary, m.id, m.header.frame_id);
+            assert!(
+                m.binary && m.id == "OcTree" && m.header.frame_id == "map",
+                "{} {} {}",
+                m.binary,
+                m.id,
+                m.header.frame_id
+            );
             break tree;
         }
         std::thread::sleep(Duration::from_millis(300));

@@ -11,15 +11,15 @@ use std::time::Duration;
 
 use common::*;
 use mlmap::original::Executable;
-use mlmap_nodes::msg::sensor_msgs::PointCloud2;
+use mlmap_nodes::msg::sensor_msgs::{Image, PointCloud2};
 
 /// MultiLayerMapping's method file, with its values (and its `free_thresh` typo).
-const ORIGINAL_METHOD: &str = "topic: /occupied_cells_vis_array\nresolution: 0.1\nblock_depth: 3\nsf2: 10.0\nell: 0.3\n\
+const ORIGINAL_METHOD: &str =
+    "topic: /occupied_cells_vis_array\nresolution: 0.1\nblock_depth: 3\nsf2: 10.0\nell: 0.3\n\
 free_resolution: 0.5\nds_resolution: 0.1\nfree_thresh: free_thresh\noccupied_thresh: 0.7\nvar_thresh: 1000.0\n\
 prior_A: 0.001\nprior_B: 0.001\n";
 /// MultiLayerMapping's dataset file of the toy scans, with its values.
-const ORIGINAL_TOY: &str =
-    "scan_num: 12\nmax_range: 8\nmin_z: 0\nmax_z: 4.3\noriginal_size: true\npredict: false\n";
+const ORIGINAL_TOY: &str = "scan_num: 12\nmax_range: 8\nmin_z: 0\nmax_z: 4.3\noriginal_size: true\npredict: false\n";
 
 /// The map `mlmap run --original <exe>` makes of these files and overrides.
 fn offline(method: &Path, dataset: &Path, exe: Executable, sets: &[String]) -> mlmap_core::Map {
@@ -119,4 +119,36 @@ fn kitti_node_lidar_mode_builds_the_three_maps_of_the_original() {
     assert_eq!(got, want.summary().layers[0].states["occupied"]);
     let stats = call_service(&format!("{node}/stats")).replace('\\', "");
     assert!(stats.contains(r#""mapped":10"#) && stats.contains(r#""dropped":0"#), "{stats}");
+}
+
+/// `tartanair_node.launch` maps the shared TartanAir frames labelled by the
+/// committed network and publishes each frame's picture on `/rgb_image`
+/// (bgr8), as the original does.
+#[test]
+fn tartanair_node_publishes_each_frame_on_rgb_image() {
+    let Some(_guard) = master_or_skip("tartanair_node_publishes_each_frame_on_rgb_image") else { return };
+    let Some(data) = shared_data("tartanair") else {
+        mlmap_core::testing::skip("tartanair_node: ../shared/data/tartanair is absent");
+        return;
+    };
+    if let Err(e) = mlmap::frontend::runtime::locate_library() {
+        mlmap_core::testing::skip(&format!("tartanair_node: {e}"));
+        return;
+    }
+    let image = Latest::<Image>::new("/rgb_image");
+    let semantic = Markers::new("/semantic_map");
+    let mut node = launch("tartanair_node.launch");
+    wait_for_node("/tartanair_node", Duration::from_secs(30));
+    semantic.wait_nonempty(Duration::from_secs(120));
+    assert!(node.alive(), "roslaunch ended");
+    let got = image.get().expect("an image on /rgb_image");
+    assert_eq!((got.width, got.height, got.encoding.as_str(), got.step), (640, 480, "bgr8", 1920));
+    // The latched image is a frame's picture, its channels swapped to BGR.
+    let frames = std::fs::read_dir(data.join("image_left")).unwrap().count();
+    let rgb: Vec<u8> = got.data.chunks_exact(3).flat_map(|p| [p[2], p[1], p[0]]).collect();
+    let matches = (0..frames).filter(|k| {
+        let png = image::open(data.join(format!("image_left/{k:06}_left.png"))).unwrap().to_rgb8();
+        png.into_raw() == rgb
+    });
+    assert_eq!(matches.count(), 1, "/rgb_image is not one of the frames");
 }

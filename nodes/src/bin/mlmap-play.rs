@@ -76,10 +76,11 @@ fn node_stats(node: &str, scans: usize) -> Result<String> {
     let client = rosrust::client::<Trigger>(&name).map_err(|e| anyhow!("{name}: {e}"))?;
     let deadline = Instant::now() + Duration::from_secs(120);
     loop {
-        let reply = client.req(&TriggerReq {}).map_err(|e| anyhow!("{name}: {e}"))?.map_err(|e| anyhow!("{name}: {e}"))?;
+        let reply =
+            client.req(&TriggerReq {}).map_err(|e| anyhow!("{name}: {e}"))?.map_err(|e| anyhow!("{name}: {e}"))?;
         let v: serde_json::Value = serde_json::from_str(&reply.message).map_err(|e| anyhow!("{name}: {e}"))?;
-        let settled = v["received"].as_u64() == Some(scans as u64)
-            && v["latency_samples"].as_u64() == v["mapped"].as_u64();
+        let settled =
+            v["received"].as_u64() == Some(scans as u64) && v["latency_samples"].as_u64() == v["mapped"].as_u64();
         if settled || Instant::now() > deadline {
             return Ok(reply.message);
         }
