@@ -26,6 +26,22 @@ pub enum TfError {
     NotConnected(String, String),
     #[error("no transform {parent} → {child} at {time:.3} s (samples from {first:.3} s to {last:.3} s)")]
     Extrapolation { parent: String, child: String, time: f64, first: f64, last: f64 },
+    #[error("transform {parent} → {child} ignored: {reason}")]
+    Invalid { parent: String, child: String, reason: String },
+}
+
+/// How far |q|² may be from 1 (tf2's tolerance for a denormalised quaternion).
+const QUATERNION_TOLERANCE: f64 = 0.01;
+
+/// Why a transform cannot be a rigid motion, if it cannot.
+fn invalid(t: [f64; 3], q: [f64; 4]) -> Option<String> {
+    if t.iter().chain(&q).any(|v| !v.is_finite()) {
+        return Some(format!("not finite (translation {t:?}, rotation {q:?})"));
+    }
+    let n2 = q.iter().map(|v| v * v).sum::<f64>();
+    ((n2 - 1.0).abs() > QUATERNION_TOLERANCE).then(|| {
+        format!("the rotation ({}, {}, {}, {}) is not a unit quaternion (|q|² = {n2})", q[0], q[1], q[2], q[3])
+    })
 }
 
 /// One edge sample: parent ← child as translation and unit quaternion (x, y, z, w).
@@ -62,11 +78,16 @@ fn secs(ns: i64) -> f64 {
 }
 
 impl TfTree {
-    pub fn add(&mut self, tf: &TransformStamped, is_static: bool) {
+    /// Adds a sample; one that is no rigid motion (NaN, a zero or scaled
+    /// quaternion) is refused, as tf2 does, so it cannot empty a scan.
+    pub fn add(&mut self, tf: &TransformStamped, is_static: bool) -> Result<(), TfError> {
         let child = frame_name(&tf.child_frame_id).to_string();
         let (tr, r) = (&tf.transform.translation, &tf.transform.rotation);
         let sample = Sample { stamp: stamp_ns(tf.header.stamp), t: [tr.x, tr.y, tr.z], q: [r.x, r.y, r.z, r.w] };
         let parent = frame_name(&tf.header.frame_id).to_string();
+        if let Some(reason) = invalid(sample.t, sample.q) {
+            return Err(TfError::Invalid { parent, child, reason });
+        }
         let edge = self.edges.entry(child).or_insert_with(|| Edge {
             parent: parent.clone(),
             is_static,
@@ -77,7 +98,7 @@ impl TfTree {
         if is_static {
             edge.samples.clear();
             edge.samples.push_back(sample);
-            return;
+            return Ok(());
         }
         // Samples stay sorted by stamp; a jump back in time (a replayed bag) starts over.
         if edge.samples.back().is_some_and(|s| s.stamp > sample.stamp + HISTORY_NS) {
@@ -89,6 +110,7 @@ impl TfTree {
         while edge.samples.front().is_some_and(|s| s.stamp < newest - HISTORY_NS) {
             edge.samples.pop_front();
         }
+        Ok(())
     }
 
     /// Frames from `frame` up to the root, with the edges' parents.
@@ -211,7 +233,9 @@ impl TfListener {
                 let (lock, cv) = &*tree;
                 let mut t = lock.lock().expect("tf lock");
                 for tf in &m.transforms {
-                    t.add(tf, is_static);
+                    if let Err(e) = t.add(tf, is_static) {
+                        rosrust::ros_err!("{e}");
+                    }
                 }
                 cv.notify_all();
             })
@@ -279,11 +303,11 @@ mod tests {
     #[test]
     fn chains_interpolation_and_errors() {
         let mut tree = TfTree::default();
-        tree.add(&tf("/map", "odom", 0, [1.0, 0.0, 0.0], ID), true);
-        tree.add(&tf("odom", "base", 10, [0.0, 0.0, 0.0], ID), false);
-        tree.add(&tf("odom", "base", 20, [2.0, 4.0, 0.0], ID), false);
+        tree.add(&tf("/map", "odom", 0, [1.0, 0.0, 0.0], ID), true).unwrap();
+        tree.add(&tf("odom", "base", 10, [0.0, 0.0, 0.0], ID), false).unwrap();
+        tree.add(&tf("odom", "base", 20, [2.0, 4.0, 0.0], ID), false).unwrap();
         let h = std::f64::consts::FRAC_1_SQRT_2;
-        tree.add(&tf("base", "lidar", 0, [0.0, 0.0, 1.0], [0.0, 0.0, h, h]), true);
+        tree.add(&tf("base", "lidar", 0, [0.0, 0.0, 1.0], [0.0, 0.0, h, h]), true).unwrap();
 
         let t = tree.lookup("map", "lidar", 15_000_000_000, 0, false).unwrap();
         let p = t.apply([1.0, 0.0, 0.0]); // rotated 90° about z: x → y
@@ -296,7 +320,7 @@ mod tests {
 
         assert!(matches!(tree.lookup("map", "base", 25_000_000_000, 0, false), Err(TfError::Extrapolation { .. })));
         assert_eq!(tree.lookup("map", "camera", 0, 0, false), Err(TfError::UnknownFrame("camera".into())));
-        tree.add(&tf("world", "other", 0, [0.0; 3], ID), true);
+        tree.add(&tf("world", "other", 0, [0.0; 3], ID), true).unwrap();
         assert!(matches!(tree.lookup("map", "other", 0, 0, false), Err(TfError::NotConnected(..))));
         assert_eq!(tree.lookup("map", "lidar", 0, 0, false).unwrap().translation(), [3.0, 4.0, 1.0]);
         // Within the tolerance, the nearest sample.
@@ -308,14 +332,33 @@ mod tests {
         assert_eq!(tree.lookup("map", "base", 15_000 * ms, 100 * ms, false).unwrap().translation(), [2.0, 2.0, 0.0]);
     }
 
+    #[test]
+    fn transforms_that_are_no_rigid_motion_are_refused_naming_the_frames() {
+        let mut tree = TfTree::default();
+        for (q, what) in [
+            ([0.0; 4], "not a unit quaternion"),
+            ([0.0, 0.0, 0.0, 2.0], "|q|² = 4"),
+            ([f64::NAN, 0.0, 0.0, 1.0], "not finite"),
+        ] {
+            let e = tree.add(&tf("map", "lidar", 0, [0.0; 3], q), false).unwrap_err().to_string();
+            assert!(e.contains("map → lidar") && e.contains(what), "{e}");
+        }
+        let e = tree.add(&tf("map", "lidar", 0, [f64::INFINITY, 0.0, 0.0], ID), true).unwrap_err().to_string();
+        assert!(e.contains("not finite"), "{e}");
+        assert!(tree.lookup("map", "lidar", 0, 0, false).is_err(), "a refused transform is not in the tree");
+        // Within tf2's tolerance, a quaternion is taken (and normalised).
+        tree.add(&tf("map", "lidar", 0, [0.0; 3], [0.0, 0.0, 0.0, 1.004]), true).unwrap();
+        assert!(tree.lookup("map", "lidar", 0, 0, false).unwrap().is_identity());
+    }
+
     /// Between 0° and 90° about z, the rotation turns at a constant rate:
     /// 45° half-way and 22.5° a quarter of the way (a normalised lerp gives 21.6°).
     #[test]
     fn interpolation_is_slerp() {
         let h = std::f64::consts::FRAC_1_SQRT_2;
         let mut tree = TfTree::default();
-        tree.add(&tf("odom", "base", 10, [0.0; 3], ID), false);
-        tree.add(&tf("odom", "base", 14, [0.0; 3], [0.0, 0.0, h, h]), false);
+        tree.add(&tf("odom", "base", 10, [0.0; 3], ID), false).unwrap();
+        tree.add(&tf("odom", "base", 14, [0.0; 3], [0.0, 0.0, h, h]), false).unwrap();
         let ms = 1_000_000;
         for (at, degrees) in [(12_000 * ms, 45.0f64), (11_000 * ms, 22.5)] {
             let t = tree.lookup("odom", "base", at, 0, false).unwrap();
