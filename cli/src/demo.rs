@@ -176,7 +176,7 @@ fn write_training_frames(dir: &Path, cameras: &[CameraFrame]) -> Result<usize> {
             c.rgbd.fx, c.rgbd.fy, c.rgbd.cx, c.rgbd.cy
         );
         let path = dir.join("dataset.yaml");
-        std::fs::write(&path, yaml).with_context(|| format!("cannot write {}", path.display()))?;
+        mlmap_core::atomic::write_bytes_atomic(&path, yaml.as_bytes())?;
     }
     Ok(cameras.len())
 }
@@ -325,8 +325,7 @@ pub fn run(out: &Path, sets: &[String]) -> Result<DemoOutcome> {
     });
     metrics["seconds"] = json!(started.elapsed().as_secs_f64());
     let path = out.join("metrics.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&metrics)?)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    mlmap_core::atomic::write_bytes_atomic(&path, serde_json::to_string_pretty(&metrics)?.as_bytes())?;
     Ok(DemoOutcome { metrics, map })
 }
 

@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
+use mlmap::core::atomic;
 use mlmap::{config, dataset, setup};
 use mlmap_cli::{bench, eval, progress, summary};
 use serde_json::json;
@@ -270,8 +271,7 @@ fn run(cli: &Cli) -> Result<()> {
             v["seconds"] = json!(seconds);
             v["dataset"] = json!(source.describe());
             v["config"] = c.to_json();
-            std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&v)?)
-                .with_context(|| format!("cannot write {}", out.join("summary.json").display()))?;
+            atomic::write_bytes_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&v)?.as_bytes())?;
             print(cli.json, &v, || format!("{}map written to {} ({seconds:.2} s)\n", s.table(), path.display()));
         }
         Command::Query { map, point } => {

@@ -8,7 +8,6 @@
 //! non-zero cells, per cell a bitmap of non-zero channels and their values);
 //! then a CRC-32 of everything before it.
 
-use std::io::Write;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -142,31 +141,7 @@ pub fn to_bytes(map: &Map) -> Vec<u8> {
 /// Writes a map atomically: a temporary file in the same folder, fsync, rename.
 pub fn save(map: &Map, path: &Path) -> Result<()> {
     let bytes = to_bytes(map);
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io_err(path))?;
-    tmp.write_all(&bytes).map_err(io_err(path))?;
-    tmp.as_file().sync_all().map_err(io_err(path))?;
-    set_readable(tmp.as_file(), path)?;
-    tmp.persist(path).map_err(|e| MapError::Io { path: path.display().to_string(), source: e.error })?;
-    if let Ok(d) = std::fs::File::open(dir) {
-        let _ = d.sync_all(); // makes the rename durable where the filesystem supports it
-    }
-    Ok(())
-}
-
-/// Temporary files are created private; a saved map is an ordinary file.
-#[cfg(unix)]
-fn set_readable(f: &std::fs::File, path: &Path) -> Result<()> {
-    use std::os::unix::fs::PermissionsExt;
-    f.set_permissions(std::fs::Permissions::from_mode(0o644)).map_err(io_err(path))
-}
-
-#[cfg(not(unix))]
-fn set_readable(_: &std::fs::File, _: &Path) -> Result<()> {
-    Ok(())
+    crate::atomic::write_bytes_atomic(path, &bytes).map_err(io_err(path))
 }
 
 struct Reader<'a> {

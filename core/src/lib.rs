@@ -18,6 +18,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 // Lattice loops index several per-axis arrays with one counter.
 #![allow(clippy::needless_range_loop)]
+pub mod atomic;
 pub mod compat;
 pub mod error;
 pub mod file;

@@ -226,7 +226,7 @@ pub fn write_poses(path: &Path, poses: &[Transform]) -> Result<(), DatasetError>
         text.push_str(&values.join(" "));
         text.push('\n');
     }
-    std::fs::write(path, text).map_err(|e| DatasetError::io(path, e))
+    mlmap_core::atomic::write_bytes_atomic(path, text.as_bytes()).map_err(|e| DatasetError::io(path, e))
 }
 
 /// Writes a depth image as a float32 `(height, width)` `.npy` file.
@@ -238,7 +238,8 @@ pub fn write_depth(path: &Path, width: usize, height: usize, depth: &[f32]) -> R
         });
     }
     let data: Vec<u8> = depth.iter().flat_map(|d| d.to_le_bytes()).collect();
-    std::fs::write(path, npy_bytes("<f4", (height, width), &data)).map_err(|e| DatasetError::io(path, e))
+    mlmap_core::atomic::write_bytes_atomic(path, &npy_bytes("<f4", (height, width), &data))
+        .map_err(|e| DatasetError::io(path, e))
 }
 
 #[cfg(test)]

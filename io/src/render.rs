@@ -92,7 +92,10 @@ where
     [P::Subpixel]: image::EncodableLayout,
     C: std::ops::Deref<Target = [P::Subpixel]>,
 {
-    img.save(path).with_context(|| format!("cannot write {}", path.display()))
+    // Encoded in memory and written atomically: a failed write keeps the old file.
+    let mut png = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut png, image::ImageFormat::Png).with_context(|| format!("cannot encode {}", path.display()))?;
+    Ok(mlmap_core::atomic::write_bytes_atomic(path, png.get_ref())?)
 }
 
 #[cfg(test)]

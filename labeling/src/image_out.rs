@@ -76,9 +76,13 @@ where
     C: std::ops::Deref<Target = [P::Subpixel]>,
 {
     let path = path.as_ref();
+    // Encoded in memory and written atomically: a failed write keeps the old file.
+    let mut png = std::io::Cursor::new(Vec::new());
     image
-        .save_with_format(path, image::ImageFormat::Png)
-        .map_err(|source| LabelingError::Image { path: path.to_path_buf(), source })
+        .write_to(&mut png, image::ImageFormat::Png)
+        .map_err(|source| LabelingError::Image { path: path.to_path_buf(), source })?;
+    mlmap_core::atomic::write_bytes_atomic(path, png.get_ref())
+        .map_err(|source| LabelingError::Image { path: path.to_path_buf(), source: image::ImageError::IoError(source) })
 }
 
 fn known_range(layer: &GridLayer) -> (f32, f32) {

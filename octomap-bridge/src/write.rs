@@ -3,6 +3,7 @@
 //! writes the file, so a failure is an `io::Error` naming the path.
 
 use std::fs;
+use std::io::Write;
 use std::path::Path;
 
 use crate::error::Error;
@@ -61,6 +62,20 @@ fn describe(action: &str, path: &Path) -> String {
     format!("{action} {}", path.display())
 }
 
+/// Writes atomically (a temporary file in the same folder, renamed over the
+/// target), so a full disk or a crash leaves the old file, not a truncated one.
 fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    fs::write(path, bytes).map_err(|source| Error::Write { path: path.to_owned(), source })
+    let err = |source| Error::Write { path: path.to_owned(), source };
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(err)?;
+    tmp.write_all(bytes).map_err(err)?;
+    tmp.as_file().sync_all().map_err(err)?;
+    #[cfg(unix)]
+    {
+        // Temporary files are created private; the output is an ordinary file.
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file().set_permissions(fs::Permissions::from_mode(0o644)).map_err(err)?;
+    }
+    tmp.persist(path).map_err(|e| err(e.error))?;
+    Ok(())
 }

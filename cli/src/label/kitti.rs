@@ -161,7 +161,7 @@ fn project_into_image_2(
             super::kitti_images::project_scan(scan, &velodyne_to_camera, &p2, &KITTI_Z_UP, geometry, grid_labels, w, h);
         labelled += img.pixels().filter(|p| p.0[0] != UNKNOWN).count() as u64;
         let name = format!("labels/{i:06}.png");
-        img.save(out.join(&name)).with_context(|| format!("cannot write {}", out.join(&name).display()))?;
+        mlmap_labeling::image_out::save_png(&img, out.join(&name))?;
         written.push(name);
         frames += 1;
     }

@@ -228,8 +228,7 @@ pub fn run_config(cfg: &RawConfig, method: Option<&Path>, options: &LabelOptions
         other => bail!("mlmap label works on the synthetic world, SemanticKITTI and TartanAir, not on `{other}` data"),
     };
     let path = out.join("summary.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    mlmap_core::atomic::write_bytes_atomic(&path, serde_json::to_string_pretty(&summary)?.as_bytes())?;
     Ok(summary)
 }
 

@@ -16,7 +16,7 @@ pub fn write_pcd(path: impl AsRef<Path>, scan: &Scan, encoding: PcdEncoding) -> 
     let path = path.as_ref();
     let bytes =
         encode_pcd(scan, encoding).map_err(|reason| DatasetError::Unwritable { path: path.to_path_buf(), reason })?;
-    std::fs::write(path, bytes).map_err(|e| DatasetError::io(path, e))
+    mlmap_core::atomic::write_bytes_atomic(path, &bytes).map_err(|e| DatasetError::io(path, e))
 }
 
 /// The names the reader gives a meaning of their own; a named field may not use them.

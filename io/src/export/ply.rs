@@ -13,11 +13,11 @@
 //!
 //! Float fields are NaN where the layer does not know the cell.
 
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::Path;
 
-use anyhow::{anyhow, Context, Result};
-use mlmap_core::{CellKind, CellState, CellValue, Layer, LayerGrid, Map};
+use anyhow::{anyhow, Result};
+use mlmap_core::{CellIndex, CellKind, CellState, CellValue, Layer, LayerGrid, Map};
 
 use super::palette::{resolve_palette, Palette};
 use super::{known_in_any, pick_layer};
@@ -53,7 +53,7 @@ fn layer_props(kind: &CellKind) -> &'static [(&'static str, Prop)] {
     }
 }
 
-fn write_layer_values(w: &mut impl Write, kind: &CellKind, v: Option<&CellValue>) -> std::io::Result<()> {
+fn write_layer_values(w: &mut dyn Write, kind: &CellKind, v: Option<&CellValue>) -> std::io::Result<()> {
     let known = v.filter(|v| v.state.is_known());
     let f = |x: Option<f32>| x.unwrap_or(f32::NAN).to_le_bytes();
     let p = known.and_then(|v| v.p);
@@ -101,8 +101,6 @@ pub fn write_ply(map: &Map, layer: Option<&str>, labels: Option<&str>, out: &Pat
     let cells = known_in_any(map, &layers);
     let geo = map.geometry();
 
-    let file = std::fs::File::create(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let mut w = BufWriter::new(file);
     let mut header = String::from("ply\nformat binary_little_endian 1.0\ncomment written by mlmap: cell centres\n");
     header.push_str(&format!("comment resolution {}\n", geo.resolution()));
     for (l, _) in &layers {
@@ -122,10 +120,24 @@ pub fn write_ply(map: &Map, layer: Option<&str>, labels: Option<&str>, out: &Pat
         }
     }
     header.push_str("end_header\n");
-    let io = |e: std::io::Error| anyhow!("cannot write {}: {e}", out.display());
-    w.write_all(header.as_bytes()).map_err(io)?;
+    mlmap_core::atomic::write_atomic(out, |w| {
+        w.write_all(header.as_bytes())?;
+        write_vertices(w, map, &layers, &cells, palette.as_ref().zip(semantic), &kinds)
+    })?;
+    Ok((cells.len(), palette.map(|p| p.name)))
+}
 
-    for cell in &cells {
+/// One binary vertex per cell: centre, class colour if any, each layer's properties.
+fn write_vertices(
+    w: &mut dyn Write,
+    map: &Map,
+    layers: &[(&dyn Layer, &LayerGrid)],
+    cells: &[CellIndex],
+    colours: Option<(&Palette, usize)>,
+    kinds: &[CellKind],
+) -> std::io::Result<()> {
+    let geo = map.geometry();
+    for cell in cells {
         let (block, local) = geo.locate(*cell);
         let values: Vec<Option<CellValue>> = layers
             .iter()
@@ -137,16 +149,15 @@ pub fn write_ply(map: &Map, layer: Option<&str>, labels: Option<&str>, out: &Pat
             .collect();
         let c = geo.cell_center(*cell);
         for v in c {
-            w.write_all(&(v as f32).to_le_bytes()).map_err(io)?;
+            w.write_all(&(v as f32).to_le_bytes())?;
         }
-        if let (Some(p), Some(i)) = (&palette, semantic) {
+        if let Some((p, i)) = colours {
             let rgb = values[i].as_ref().and_then(|v| v.class).map_or([0, 0, 0], |k| p.color(k));
-            w.write_all(&rgb).map_err(io)?;
+            w.write_all(&rgb)?;
         }
         for (kind, v) in kinds.iter().zip(&values) {
-            write_layer_values(&mut w, kind, v.as_ref()).map_err(io)?;
+            write_layer_values(w, kind, v.as_ref())?;
         }
     }
-    w.flush().map_err(io)?;
-    Ok((cells.len(), palette.map(|p| p.name)))
+    Ok(())
 }

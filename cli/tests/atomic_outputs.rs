@@ -1,0 +1,63 @@
+//! Outputs are written atomically: an export that fails part-way (here: the
+//! file-size limit is hit, as on a full disk) leaves the previous file as it
+//! was and no temporary file beside it.
+
+use std::path::Path;
+use std::process::Command;
+
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap()
+}
+
+fn mlmap(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mlmap")).args(args).current_dir(repo()).output().expect("runs mlmap")
+}
+
+/// `mlmap` with a file-size limit of `blocks` × 512 bytes; SIGXFSZ ignored, so writes fail with EFBIG.
+fn mlmap_limited(blocks: u32, args: &[&str]) -> std::process::Output {
+    let quoted: Vec<String> = args.iter().map(|a| format!("'{a}'")).collect();
+    let script =
+        format!("trap '' XFSZ; ulimit -f {blocks}; exec '{}' {}", env!("CARGO_BIN_EXE_mlmap"), quoted.join(" "));
+    Command::new("bash").args(["-c", &script]).current_dir(repo()).output().expect("runs bash")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn a_failed_export_keeps_the_previous_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let out = mlmap(&[
+        "run",
+        "--dataset",
+        "config/datasets/synthetic.yaml",
+        "--set",
+        "scan_num=1",
+        "--set",
+        "synthetic.scans=1",
+        "--set",
+        "resolution=0.5",
+        "--out",
+        s(&run),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let map = run.join("map.mlmap");
+    let exports = dir.path().join("exports");
+    std::fs::create_dir(&exports).unwrap();
+    for (format, name) in [("ply", "map.ply"), ("bt", "map.bt"), ("ot", "map.ot")] {
+        let file = exports.join(name);
+        let out = mlmap(&["export", s(&map), "--format", format, "--out", s(&file)]);
+        assert!(out.status.success(), "{format}: {}", String::from_utf8_lossy(&out.stderr));
+        let before = std::fs::read(&file).unwrap();
+        assert!(before.len() > 8192, "{format}: {} bytes is too small to cut", before.len());
+        let out = mlmap_limited(4, &["export", s(&map), "--format", format, "--out", s(&file)]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{format}: the limited export succeeded");
+        assert!(err.contains(name), "{format}: the error does not name the file: {err}");
+        assert_eq!(std::fs::read(&file).unwrap(), before, "{format}: the previous file was damaged");
+    }
+    let left: Vec<_> = std::fs::read_dir(&exports).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left.len(), 3, "temporary files were left: {left:?}");
+}
