@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use crate::error::{config_error, Error, Result};
+use crate::error::{config_error, fail, Error, Result};
 use mlmap_core::{Compat, Geometry, Map, MapParams, PrepareParams, SparseKernel};
 
 use crate::config::RawConfig;
@@ -117,4 +117,46 @@ mod tests {
             assert_eq!(map_params(&cfg).unwrap().prepare.max_range, 15.0, "{name}");
         }
     }
+}
+
+/// Loads the map at `path` to continue it with the configuration `cfg`: its
+/// map parameters and layers (names, kinds, parameters) must be the ones `cfg`
+/// builds, or the error lists each difference.
+pub fn resume_map_with(cfg: &RawConfig, path: &Path, registry: &Registry) -> Result<Map> {
+    let saved = load_map_with(path, registry)?;
+    let fresh = new_map_with(cfg, registry)?;
+    let mut differences = Vec::new();
+    let (a, b) = (serde_json::to_value(saved.params()).ok(), serde_json::to_value(fresh.params()).ok());
+    if let (Some(serde_json::Value::Object(a)), Some(serde_json::Value::Object(b))) = (a, b) {
+        for (k, v) in &a {
+            if b.get(k) != Some(v) {
+                differences.push(format!("map parameter `{k}`: the map has {v}, the configuration {}", b[k]));
+            }
+        }
+    }
+    let layers = |m: &Map| -> Vec<(String, String, serde_json::Value)> {
+        m.layers().map(|(l, _)| (l.name().to_string(), l.kind().to_string(), l.params())).collect()
+    };
+    let (have, want) = (layers(&saved), layers(&fresh));
+    if have.iter().map(|l| (&l.0, &l.1)).ne(want.iter().map(|l| (&l.0, &l.1))) {
+        let names = |ls: &[(String, String, serde_json::Value)]| {
+            ls.iter().map(|(n, k, _)| format!("{n} ({k})")).collect::<Vec<_>>().join(", ")
+        };
+        differences.push(format!("layers: the map has {}, the configuration {}", names(&have), names(&want)));
+    } else {
+        for ((name, _, p), (_, _, q)) in have.iter().zip(&want) {
+            if p != q {
+                differences.push(format!("layer `{name}`: the map has parameters {p}, the configuration {q}"));
+            }
+        }
+    }
+    if !differences.is_empty() {
+        fail!("cannot continue {} with this configuration: {}", path.display(), differences.join("; "));
+    }
+    Ok(saved)
+}
+
+/// As [`resume_map_with`], with the built-in layer kinds.
+pub fn resume_map(cfg: &RawConfig, path: &Path) -> Result<Map> {
+    resume_map_with(cfg, path, &Registry::builtin())
 }

@@ -82,6 +82,14 @@ enum Command {
         cfg: ConfigArgs,
         #[arg(long)]
         out: PathBuf,
+        /// Continue this saved map instead of starting an empty one (its parameters
+        /// and layers must be the configuration's).
+        #[arg(long, value_name = "MAP")]
+        resume: Option<PathBuf>,
+        /// First scan to map (default: 0; with --resume, the number of scans the map
+        /// holds, which continues an interrupted run of the same dataset).
+        #[arg(long)]
+        start: Option<usize>,
     },
     /// Every layer's value at a point.
     Query {
@@ -250,14 +258,21 @@ fn run(cli: &Cli) -> Result<()> {
             let (v, human) = mlmap_cli::segment::run_cli(model, images, out, threads, *batch, label_set.as_deref())?;
             print(cli.json, &v, || human);
         }
-        Command::Run { cfg, out } => {
+        Command::Run { cfg, out, resume, start } => {
             let c = load_config(cfg)?;
             let source = dataset::open(&c)?;
-            let mut map = setup::new_map(&c)?;
+            let mut map = match resume {
+                Some(saved) => setup::resume_map(&c, saved)?,
+                None => setup::new_map(&c)?,
+            };
+            let first = start.unwrap_or(if resume.is_some() { map.scans() as usize } else { 0 });
+            if first > source.len() {
+                bail!("--start {first}: {} has {} scans", source.describe(), source.len());
+            }
             std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
             let t = Instant::now();
-            let bar = progress::bar(source.len() as u64, "mapping");
-            for i in 0..source.len() {
+            let bar = progress::bar((source.len() - first) as u64, "mapping");
+            for i in first..source.len() {
                 let scan = source.scan(i)?;
                 map.insert(&scan).with_context(|| format!("scan {i} of {}", source.describe()))?;
                 bar.inc(1);

@@ -1,9 +1,11 @@
 //! Outputs are written atomically: an export that fails part-way (here: the
 //! file-size limit is hit, as on a full disk) leaves the previous file as it
-//! was and no temporary file beside it.
+//! was and no temporary file beside it. A saved map can be continued.
 
 use std::path::Path;
 use std::process::Command;
+
+mod common;
 
 fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap()
@@ -60,4 +62,41 @@ fn a_failed_export_keeps_the_previous_file() {
     }
     let left: Vec<_> = std::fs::read_dir(&exports).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(left.len(), 3, "temporary files were left: {left:?}");
+}
+
+fn run(out: &Path, sets: &[&str], extra: &[&str]) -> std::process::Output {
+    let mut args =
+        vec!["run", "--method", "config/methods/bgkoctomap.yaml", "--dataset", "config/datasets/semantickitti_08.yaml"];
+    for set in sets {
+        args.extend_from_slice(&["--set", set]);
+    }
+    args.extend_from_slice(&["--original", "kitti_node", "--set", "resolution=0.3", "--out", s(out)]);
+    args.extend_from_slice(extra);
+    mlmap(&args)
+}
+
+/// `mlmap run --resume` continues a saved map: two scans, then the other two,
+/// give the map of all four at once, bit for bit (semantics, traversability and
+/// the sampled coupling); a map made with other parameters is refused, naming
+/// what differs.
+#[test]
+fn a_resumed_run_gives_the_uninterrupted_map() {
+    if common::shared_data("semantickitti/sequences/08").is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (whole, half, rest) = (dir.path().join("whole"), dir.path().join("half"), dir.path().join("rest"));
+    for (out, scans) in [(&whole, "scan_num=3"), (&half, "scan_num=1")] {
+        let o = run(out, &[scans], &[]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let saved = half.join("map.mlmap");
+    let o = run(&rest, &["scan_num=3"], &["--resume", s(&saved)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (a, b) = (std::fs::read(whole.join("map.mlmap")).unwrap(), std::fs::read(rest.join("map.mlmap")).unwrap());
+    assert!(a == b, "the resumed map differs from the uninterrupted one");
+
+    let o = run(&dir.path().join("bad"), &["scan_num=3", "ell=0.5"], &["--resume", s(&saved)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("cannot continue") && err.contains("kernel"), "{err}");
 }
