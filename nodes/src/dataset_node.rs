@@ -47,8 +47,10 @@ pub fn run(format: &str, exe: Executable) -> Result<()> {
         Executable::TartanAir => Some(latched::<Image>("/rgb_image")?),
         _ => None,
     };
+    // A resumed map continues where its scans end.
+    let first = server.with_map(|m| m.scans() as usize).min(scans.len());
     rosrust::ros_info!("{}: mapping {} ({} scans) into {layers}", rosrust::name(), scans.describe(), scans.len());
-    for i in 0..scans.len() {
+    for i in first..scans.len() {
         if !rosrust::is_ok() {
             break;
         }

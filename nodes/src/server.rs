@@ -33,6 +33,24 @@ use crate::msg::visualization_msgs::MarkerArray;
 use crate::octomap_topic::{octomap_messages, BINARY_TOPIC, FULL_TOPIC};
 use crate::stats::Stats;
 
+/// The map `resume` names, checked against the configuration: `true` is
+/// `map_file` if it exists (a first start begins empty), a path must exist.
+fn resumed(cfg: &RawConfig, map_file: &Path) -> Result<Option<Map>> {
+    let path = match cfg.get("resume") {
+        None | Some(serde_yaml_ng::Value::Bool(false)) => return Ok(None),
+        Some(serde_yaml_ng::Value::Bool(true)) if !map_file.exists() => {
+            rosrust::ros_info!("resume: {} does not exist yet; starting an empty map", map_file.display());
+            return Ok(None);
+        }
+        Some(serde_yaml_ng::Value::Bool(true)) => map_file.to_path_buf(),
+        Some(serde_yaml_ng::Value::String(_)) => cfg.path("resume").expect("a string"),
+        Some(other) => return Err(anyhow!("parameter `resume` must be true, false or a map file, not {other:?}")),
+    };
+    let map = mlmap::setup::resume_map(cfg, &path)?;
+    rosrust::ros_info!("resume: continuing {} ({} scans)", path.display(), map.scans());
+    Ok(Some(map))
+}
+
 /// Blocks read per hold of the map lock while drawing.
 const READ_CHUNK: usize = 512;
 
@@ -135,6 +153,11 @@ impl MapServer {
     /// Starts serving `map`: advertises its marker topics, offers `~save_map`,
     /// `~reset` and `~stats`, and starts the marker thread.
     pub fn start(map: Map, cfg: &RawConfig, default_frame: &str) -> Result<(MapServer, Vec<rosrust::Service>)> {
+        let map_file = cfg.path("map_file").unwrap_or_else(|| PathBuf::from("mlmap_map.mlmap"));
+        let map = match resumed(cfg, &map_file)? {
+            Some(saved) => saved,
+            None => map,
+        };
         let z_range = (cfg.f64_or("min_z", 0.0), cfg.f64_or("max_z", 0.0));
         let topics = plan(&map, cfg)
             .into_iter()
@@ -148,7 +171,6 @@ impl MapServer {
             })
             .collect::<Result<Vec<_>>>()?;
         let octomap = OctomapTopics::of(&map, cfg)?;
-        let map_file = cfg.path("map_file").unwrap_or_else(|| PathBuf::from("mlmap_map.mlmap"));
         let octomap_file = cfg.path("octomap_file").filter(|p| !p.as_os_str().is_empty());
         let server = MapServer {
             shared: Arc::new(Shared {
@@ -165,7 +187,35 @@ impl MapServer {
         let period = Duration::from_secs_f64(cfg.f64_or("publish_period", 0.0).max(0.0));
         let drawer = server.clone();
         std::thread::spawn(move || drawer.draw_forever(topics, octomap, period));
+        let autosave = cfg.f64_or("autosave_period", 0.0);
+        if autosave > 0.0 {
+            let saver = server.clone();
+            std::thread::spawn(move || saver.autosave_forever(Duration::from_secs_f64(autosave)));
+        }
         Ok((server, services))
+    }
+
+    /// Saves the map to `map_file` every `period` while it has changed, so a
+    /// node that is killed and restarted with `resume` loses at most a period.
+    fn autosave_forever(&self, period: Duration) {
+        let mut saved_scans = self.with_map(|m| m.scans());
+        while rosrust::is_ok() {
+            std::thread::sleep(period);
+            let map = self.shared.map.lock().expect("map lock");
+            if map.scans() == saved_scans {
+                continue;
+            }
+            let path = &self.shared.files.0;
+            match mlmap::setup::save_map(&map, path) {
+                Ok(()) => {
+                    saved_scans = map.scans();
+                    rosrust::ros_debug!("autosaved {} ({} scans)", path.display(), saved_scans);
+                }
+                Err(e) => {
+                    rosrust::ros_err!("autosave: {e}");
+                }
+            }
+        }
     }
 
     /// The map frame (markers are drawn in it).

@@ -148,3 +148,76 @@ fn malformed_clouds_leave_the_node_alive_and_the_map_untouched() {
     let live = mlmap::setup::load_map(&saved).unwrap();
     assert_eq!(live.scans(), 1, "only the good cloud is in the map");
 }
+
+/// A node that autosaves and is killed (SIGKILL) continues its map when
+/// restarted with `resume: true`: the map it starts from is the autosaved one,
+/// and new clouds go on top of it.
+#[test]
+fn a_killed_node_resumes_its_autosaved_map() {
+    let Some(_guard) = master_or_skip("a_killed_node_resumes_its_autosaved_map") else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let map_file = dir.path().join("robot.mlmap");
+    let node = "/test_resume_node";
+    let params = |extra: &[(&str, &str)]| {
+        let mut all = vec![
+            ("num_class", "4"),
+            ("publish_period", "0"),
+            ("topic", "/test_resume/semantic"),
+            ("map_file", map_file.to_str().unwrap()),
+            ("autosave_period", "0.3"),
+            ("resume", "true"),
+        ];
+        all.extend_from_slice(extra);
+        load_params(node, &["config/methods/semantic_bki.yaml"], &all);
+    };
+    let start = || {
+        let p = Proc::spawn(
+            env!("CARGO_BIN_EXE_mlmap_node"),
+            &["__name:=test_resume_node", "cloud_in:=/test_resume/cloud"],
+        );
+        wait_for_node(node, Duration::from_secs(20));
+        p
+    };
+    // Publishers are made after the node is up, as a restarted node's subscriptions reach new ones.
+    let send = |x: f32| {
+        let clouds = rosrust::publish::<PointCloud2>("/test_resume/cloud", 10).unwrap();
+        let tf = rosrust::publish::<TFMessage>("/tf", 10).unwrap();
+        clouds.wait_for_subscribers(Some(Duration::from_secs(10))).unwrap();
+        tf.wait_for_subscribers(Some(Duration::from_secs(10))).unwrap();
+        std::thread::sleep(Duration::from_millis(500));
+        let stamp = rosrust::now();
+        send_tf(&tf, "lidar", stamp);
+        std::thread::sleep(Duration::from_millis(200));
+        let points: Vec<[f32; 3]> =
+            (0..200).map(|i| [x + (i % 20) as f32 * 0.1, 1.0 + (i / 20) as f32 * 0.1, 0.5]).collect();
+        clouds.send(encode("lidar", stamp, &points, &[("label", &vec![2.0; points.len()])])).unwrap();
+        std::thread::sleep(Duration::from_millis(500));
+    };
+    let saved_scans = || mlmap::setup::load_map(&map_file).map(|m| m.scans()).unwrap_or(0);
+    let wait_scans = |n: u64| {
+        let deadline = std::time::Instant::now() + Duration::from_secs(20);
+        while saved_scans() < n && std::time::Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        assert_eq!(saved_scans(), n, "the autosave did not reach {n} scans");
+    };
+
+    params(&[]);
+    let mut first = start();
+    send(1.0);
+    wait_scans(1);
+    first.child.kill().unwrap(); // SIGKILL: no clean shutdown
+    first.child.wait().unwrap();
+    let autosaved = mlmap::setup::load_map(&map_file).unwrap();
+
+    params(&[]);
+    let mut second = start();
+    let copy = dir.path().join("copy.mlmap");
+    run("rosparam", &["set", &format!("{node}/map_file"), copy.to_str().unwrap()]);
+    assert!(call_service(&format!("{node}/save_map")).contains("success: True"));
+    assert_same_maps(&mlmap::setup::load_map(&copy).unwrap(), &autosaved);
+    run("rosparam", &["set", &format!("{node}/map_file"), map_file.to_str().unwrap()]);
+    send(3.0);
+    wait_scans(2);
+    assert!(second.alive(), "the resumed node died");
+}
