@@ -55,7 +55,16 @@ pub fn load_map_from_bytes(bytes: &[u8]) -> Result<Map> {
 fn map_from_bytes(bytes: &[u8], path: &Path, registry: &Registry) -> Result<Map> {
     let file = mlmap_core::file::from_bytes(bytes, path)?;
     let compat = file.header.params.compat();
-    let layers = file.header.layers.iter().map(|h| registry.from_header(h, compat)).collect::<Result<Vec<_>, _>>()?;
+    let in_file = |e: mlmap_core::MapError| mlmap_core::MapError::File {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    };
+    let layers = file
+        .header
+        .layers
+        .iter()
+        .map(|h| registry.from_header(h, compat).map_err(in_file))
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(Map::from_parts(file.header.params, layers, file.grids, file.header.scans)?)
 }
 

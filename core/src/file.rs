@@ -16,7 +16,10 @@ use crate::error::{MapError, Result};
 use crate::geometry::BlockKey;
 use crate::grid::{BlockStats, CellStats, LayerGrid};
 use crate::layer::Layer;
-use crate::map::{Map, MapParams};
+use crate::map::{Map, MapParams, MAX_CHANNELS};
+
+/// The most memory a loaded layer's plane tables may take (blocks × channels × 4 bytes).
+const MAX_TABLE_BYTES: usize = 1 << 33;
 
 const MAGIC: &[u8; 8] = b"MLMAP\0\r\n";
 /// Current format version.
@@ -121,7 +124,14 @@ pub fn to_bytes(map: &Map) -> Vec<u8> {
             .collect(),
     };
     let json = serde_json::to_vec(&header).expect("header serialises");
-    let stats: usize = grids.iter().map(|g| g.len() * (8 + g.cells_per_block() * g.channels() * 4)).sum();
+    // What is stored (planes with evidence, and the masks), not the dense size.
+    let stats: usize = grids
+        .iter()
+        .map(|g| {
+            let cells = g.cells_per_block();
+            g.len() * (8 + cells.div_ceil(8)) + g.planes() * cells * 4
+        })
+        .sum();
     let mut out = Vec::with_capacity(8 + 4 + 8 + json.len() + stats + 4);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
@@ -191,12 +201,44 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<MapFile> {
     }
     let header: FileHeader = serde_json::from_slice(r.take(header_len, "header")?)
         .map_err(|e| file_err(path, format!("bad header: {e}")))?;
+    // Sizes are checked before anything is allocated: a valid checksum does not make a header honest.
+    header.params.validate().map_err(|e| file_err(path, format!("bad header: {e}")))?;
     let cells = header.params.geometry.cells_per_block();
+    let min_block = 8 + cells.div_ceil(8);
+    let blocks: usize = header.layers.iter().map(|l| l.blocks).fold(0, usize::saturating_add);
+    if blocks > (body.len() - r.pos) / min_block {
+        return Err(file_err(path, format!("the header says {blocks} blocks, more than the file can hold")));
+    }
+    for l in &header.layers {
+        if !(1..=MAX_CHANNELS).contains(&l.channels) {
+            return Err(file_err(
+                path,
+                format!("layer `{}` has {} channels (1 to {MAX_CHANNELS})", l.name, l.channels),
+            ));
+        }
+        // Each block keeps a plane index per channel, stored or not.
+        let table = l.blocks.saturating_mul(l.channels).saturating_mul(4);
+        if table > MAX_TABLE_BYTES {
+            return Err(file_err(
+                path,
+                format!(
+                    "layer `{}`: {} blocks × {} channels would need {} GiB of plane tables",
+                    l.name,
+                    l.blocks,
+                    l.channels,
+                    table >> 30
+                ),
+            ));
+        }
+    }
     let mut grids = Vec::with_capacity(header.layers.len());
     for l in &header.layers {
         let mut g = LayerGrid::new(l.channels, cells);
         for _ in 0..l.blocks {
             let key = BlockKey(u64::from_le_bytes(r.take(8, "block key")?.try_into().expect("8 bytes")));
+            if g.contains(key) {
+                return Err(file_err(path, format!("layer `{}`: block {:?} is stored twice", l.name, key.coord())));
+            }
             let slot = g.slot_or_insert(key);
             read_block(&mut r, &mut g, slot, &l.name)?;
         }

@@ -30,7 +30,18 @@ impl MapParams {
     pub fn compat(&self) -> Compat {
         self.prepare.compat
     }
+
+    /// Checks every value as the constructors do (a map file's header is
+    /// parsed without them).
+    pub fn validate(&self) -> Result<()> {
+        Geometry::new(self.geometry.resolution(), self.geometry.block_depth())?;
+        SparseKernel::new(self.kernel.sf2, self.kernel.ell)?;
+        self.prepare.validate()
+    }
 }
+
+/// The most statistics a layer's cell may have (a semantic layer's classes).
+pub const MAX_CHANNELS: usize = 1 << 16;
 
 /// What one scan insertion did.
 #[derive(Clone, Debug, Default, Serialize)]
@@ -200,6 +211,13 @@ fn fold_groups(requests: &[(usize, FoldRequest)]) -> Vec<Vec<usize>> {
 impl Map {
     /// A new, empty map. Layers are reordered so every layer runs after those it reads.
     pub fn new(params: MapParams, layers: Vec<Box<dyn Layer>>) -> Result<Self> {
+        params.validate()?;
+        if let Some(l) = layers.iter().find(|l| !(1..=MAX_CHANNELS).contains(&l.channels())) {
+            return Err(MapError::layer(
+                l.name(),
+                format!("{} statistics per cell; a layer may have 1 to {MAX_CHANNELS}", l.channels()),
+            ));
+        }
         let cells = params.geometry.cells_per_block();
         let grids = layers.iter().map(|l| LayerGrid::new(l.channels(), cells)).collect();
         Self::from_parts(params, layers, grids, 0)
@@ -212,7 +230,7 @@ impl Map {
         grids: Vec<LayerGrid>,
         scans: u64,
     ) -> Result<Self> {
-        params.prepare.validate()?;
+        params.validate()?;
         if !crate::integrate::check_support(&params.geometry, params.kernel.ell) {
             return Err(MapError::param(
                 "ell",

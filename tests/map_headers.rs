@@ -1,0 +1,83 @@
+//! A map file's header is checked as a configuration is, before anything is
+//! allocated: a valid CRC does not make it honest. Each crafted header is an
+//! error naming the file and what is wrong, never an abort.
+
+use mlmap::config::RawConfig;
+use mlmap_core::{Map, Scan};
+use serde_json::Value;
+
+fn map() -> Map {
+    let mut cfg = RawConfig::default();
+    cfg.load_str("resolution: 0.2\nblock_depth: 3\nnum_class: 3\nell: 0.5\nfree_resolution: 100\n", "test").unwrap();
+    let mut map = mlmap::setup::new_map(&cfg).unwrap();
+    let points: Vec<[f32; 3]> = (0..100).map(|i| [(i % 10) as f32 * 0.1, (i / 10) as f32 * 0.1, 0.0]).collect();
+    let labels = Some(vec![1; points.len()]);
+    map.insert(&Scan { points, labels, origin: [0.5, 0.5, 1.0], ..Default::default() }).unwrap();
+    map
+}
+
+/// The file's parts: header JSON and the bytes after it (blocks), CRC left off.
+fn split(bytes: &[u8]) -> (Value, Vec<u8>) {
+    let len = u64::from_le_bytes(bytes[12..20].try_into().unwrap()) as usize;
+    let header = serde_json::from_slice(&bytes[20..20 + len]).unwrap();
+    (header, bytes[20 + len..bytes.len() - 4].to_vec())
+}
+
+/// A file with this header and these blocks, and a correct CRC.
+fn join(original: &[u8], header: &Value, blocks: &[u8]) -> Vec<u8> {
+    let json = serde_json::to_vec(header).unwrap();
+    let mut out = original[..12].to_vec();
+    out.extend_from_slice(&(json.len() as u64).to_le_bytes());
+    out.extend_from_slice(&json);
+    out.extend_from_slice(blocks);
+    let crc = crc32fast::hash(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out
+}
+
+fn load_error(bytes: &[u8]) -> String {
+    match mlmap::setup::load_map_from_bytes(bytes) {
+        Ok(_) => panic!("a crafted header loaded"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn crafted_headers_are_errors_naming_what_is_wrong() {
+    let good = mlmap_core::file::to_bytes(&map());
+    let (header, blocks) = split(&good);
+    assert!(mlmap::setup::load_map_from_bytes(&join(&good, &header, &blocks)).is_ok(), "the rebuilt file loads");
+    let with = |edit: &dyn Fn(&mut Value)| {
+        let mut h = header.clone();
+        edit(&mut h);
+        load_error(&join(&good, &h, &blocks))
+    };
+    let cases: Vec<(&str, Box<dyn Fn(&mut Value)>)> = vec![
+        ("channels", Box::new(|h| h["layers"][0]["channels"] = 2_000_000_000u64.into())),
+        ("block_depth", Box::new(|h| h["params"]["geometry"]["block_depth"] = 12.into())),
+        ("resolution", Box::new(|h| h["params"]["geometry"]["resolution"] = (-0.3).into())),
+        ("ell", Box::new(|h| h["params"]["kernel"]["ell"] = 0.0.into())),
+        ("sf2", Box::new(|h| h["params"]["kernel"]["sf2"] = (-5.0).into())),
+        ("blocks", Box::new(|h| h["layers"][0]["blocks"] = 1_000_000_000u64.into())),
+        ("class names", Box::new(|h| h["layers"][0]["params"]["class_names"] = serde_json::json!(["free", "a"]))),
+    ];
+    for (what, edit) in cases {
+        let e = with(&*edit);
+        let named = e.contains(what) || (what == "class names" && e.contains("class names for num_class"));
+        assert!(named && e.contains("<memory>"), "{what}: {e}");
+    }
+    // Every block stored twice.
+    let mut h = header.clone();
+    let n = h["layers"][0]["blocks"].as_u64().unwrap();
+    h["layers"][0]["blocks"] = (2 * n).into();
+    let e = load_error(&join(&good, &h, &[blocks.clone(), blocks].concat()));
+    assert!(e.contains("stored twice"), "{e}");
+}
+
+#[test]
+fn layers_of_absurd_size_are_refused_before_allocating() {
+    let mut cfg = RawConfig::default();
+    cfg.load_str("num_class: 1099511627776\n", "test").unwrap();
+    let e = mlmap::setup::new_map(&cfg).err().expect("2^40 classes").to_string();
+    assert!(e.contains("semantic") && e.contains("65536"), "{e}");
+}
