@@ -35,7 +35,7 @@ fn la3dm_mode_ignores_out_of_range_labels_as_the_original() {
 }
 
 #[test]
-fn empty_scans_and_nan_points_are_skipped() {
+fn empty_scans_are_skipped_and_all_nan_scans_are_errors() {
     let Some(mut map) = toy_map() else { return };
     let before = file::to_bytes(&map);
     let mut empty = Scan::in_map_frame(Vec::new(), [0.0; 3]);
@@ -44,9 +44,9 @@ fn empty_scans_and_nan_points_are_skipped() {
     assert_eq!(r.hits, 0);
     let mut nan = Scan::in_map_frame(vec![[f32::NAN, 0.0, 0.0], [0.0, f32::INFINITY, 0.0]], [0.0; 3]);
     nan.labels = Some(vec![1, 2]);
-    let r = map.insert(&nan).unwrap();
-    assert_eq!((r.hits, r.dropped_non_finite), (0, 2));
-    // Only the scan counter moved.
+    let e = map.insert(&nan).unwrap_err().to_string();
+    assert!(e.contains("all 2 points are NaN or infinite"), "{e}");
+    // Only the scan counter moved (the empty scan).
     let after = mlmap_cli::summary::summarize(&map, None);
     let was = mlmap::setup::load_map_from_bytes(&before).unwrap();
     assert_eq!(after.cells, mlmap_cli::summary::summarize(&was, None).cells);

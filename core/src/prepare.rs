@@ -87,6 +87,12 @@ fn free_samples(origin: [f32; 3], hit: [f32; 3], step: f64, with_origin: bool) -
     with_origin.then_some(origin).into_iter().chain(along.map(at)).chain(last)
 }
 
+/// How far a pose's rotation may be from orthonormal (poses from files carry rounding).
+const RIGID_TOLERANCE: f64 = 1e-3;
+
+/// The most free-space samples one scan may make (12 bytes each before downsampling).
+const MAX_FREE_SAMPLES: usize = 1 << 28;
+
 /// Hits per task of the free-space sampling.
 const SAMPLE_CHUNK: usize = 2048;
 
@@ -115,6 +121,9 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
             scan: sequence,
             reason: format!("sensor origin {:?} is not finite", scan.origin),
         });
+    }
+    if let Some(why) = scan.to_map.non_rigid(RIGID_TOLERANCE) {
+        return Err(MapError::BadScan { scan: sequence, reason: format!("its pose is no rigid motion: {why}") });
     }
     let origin = [scan.origin[0] as f32, scan.origin[1] as f32, scan.origin[2] as f32];
     if !geometry.in_range(origin) {
@@ -173,6 +182,9 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
             ),
         });
     }
+    if n > 0 && non_finite == n {
+        return Err(MapError::BadScan { scan: sequence, reason: format!("all {n} points are NaN or infinite") });
+    }
     let keep = indices_where(fate.len(), |i| fate[i] == Fate::Keep);
     let pick_f = |v: &Vec<f32>| keep.par_iter().map(|&i| v[i]).collect::<Vec<f32>>();
     let raw = PointCloud {
@@ -185,6 +197,25 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
     let in_range: Vec<bool> = hits.positions.par_iter().map(within).collect();
 
     let with_origin = params.compat == Compat::La3dm;
+    // Counted before they are made: a fine free_resolution over long beams would not fit in memory.
+    let expected: f64 = (0..hits.len())
+        .into_par_iter()
+        .filter(|&i| in_range[i])
+        .map(|i| {
+            let d: f64 = (0..3).map(|a| (hits.positions[i][a] as f64 - origin[a] as f64).powi(2)).sum::<f64>().sqrt();
+            d / params.free_resolution + 2.0
+        })
+        .sum();
+    if expected > MAX_FREE_SAMPLES as f64 {
+        return Err(MapError::BadScan {
+            scan: sequence,
+            reason: format!(
+                "free_resolution {} gives about {:.0} free-space samples (at most {MAX_FREE_SAMPLES}): raise \
+                 free_resolution or set max_range",
+                params.free_resolution, expected
+            ),
+        });
+    }
     let samples = flat_map_ranges(hits.len(), SAMPLE_CHUNK, |range, out| {
         for i in range.filter(|&i| in_range[i]) {
             out.extend(free_samples(origin, hits.positions[i], params.free_resolution, with_origin));
@@ -253,5 +284,25 @@ mod tests {
         assert!(prepare(&scan, 0, &params(Compat::La3dm), &g).is_err());
         // Beyond max_range in exact mode: dropped like any far return.
         assert_eq!(prepare(&scan, 0, &params(Compat::Exact), &g).unwrap().hits.len(), 0);
+    }
+
+    #[test]
+    fn scans_that_would_give_wrong_or_empty_maps_are_errors() {
+        use crate::transform::Transform;
+        let g = Geometry::new(0.1, 3).unwrap();
+        let p = params(Compat::Exact);
+        let mut scan = Scan::in_map_frame(vec![[1.0, 0.0, 0.0]], [0.0; 3]);
+        scan.to_map = Transform::from_row_major(&[2.0, 0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 2.0, 0.0]);
+        assert!(prepare(&scan, 4, &p, &g).unwrap_err().to_string().contains("scaled"));
+        scan.to_map = Transform::from_row_major(&[0.0; 12]);
+        assert!(prepare(&scan, 4, &p, &g).unwrap_err().to_string().contains("rigid"));
+        scan.to_map = Transform::from_row_major(&[-1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+        assert!(prepare(&scan, 4, &p, &g).unwrap_err().to_string().contains("reflection"));
+        let nan = Scan::in_map_frame(vec![[f32::NAN; 3]; 5], [0.0; 3]);
+        assert!(prepare(&nan, 2, &p, &g).unwrap_err().to_string().contains("all 5 points"));
+        let far: Vec<[f32; 3]> = (0..2000).map(|i| [1000.0, i as f32 * 0.2, 0.0]).collect();
+        let fine = PrepareParams { free_resolution: 0.001, max_range: -1.0, ..p };
+        let e = prepare(&Scan::in_map_frame(far, [0.0; 3]), 0, &fine, &g).unwrap_err().to_string();
+        assert!(e.contains("free_resolution") && e.contains("max_range"), "{e}");
     }
 }

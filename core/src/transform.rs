@@ -161,6 +161,20 @@ impl Transform {
     pub fn is_identity(&self) -> bool {
         *self == Self::IDENTITY
     }
+
+    /// Why the rotation part is no rotation (not orthonormal within `tol`, a
+    /// reflection, or not finite), if it is not.
+    pub fn non_rigid(&self, tol: f64) -> Option<String> {
+        let r = &self.rotation;
+        if !r.iter().chain(self.translation.iter()).all(|v| v.is_finite()) {
+            return Some("it is not finite".into());
+        }
+        let off = (r.transpose() * r - Matrix3::identity()).abs().max();
+        if off > tol {
+            return Some(format!("its rotation is scaled or degenerate (RᵀR differs from I by {off:.3})"));
+        }
+        (r.determinant() < 0.0).then(|| "its rotation is a reflection (det R < 0)".into())
+    }
 }
 
 #[cfg(test)]
