@@ -436,10 +436,18 @@ fn play(args: &[String]) -> Result<()> {
     Ok(())
 }
 
+/// The most worker threads `--threads` may ask for.
+const MAX_THREADS: usize = 1024;
+
 fn main() {
     let cli = Cli::parse();
     mlmap::allocator::keep_freed_buffers();
     if let Some(n) = cli.threads {
+        // Far more threads than cores only costs memory, and thread start-up fails long before 2^16.
+        if n > MAX_THREADS {
+            eprintln!("error: --threads {n}: at most {MAX_THREADS} (results do not depend on the number)");
+            std::process::exit(1);
+        }
         if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global() {
             eprintln!("error: cannot start {n} threads: {e}");
             std::process::exit(1);

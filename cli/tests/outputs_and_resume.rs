@@ -100,3 +100,27 @@ fn a_resumed_run_gives_the_uninterrupted_map() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("cannot continue") && err.contains("kernel"), "{err}");
 }
+
+/// Parameters that would exhaust memory or threads are refused before any
+/// work, naming the parameter, instead of aborting.
+#[test]
+fn absurd_sizes_are_errors_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let synthetic = ["run", "--dataset", "config/datasets/synthetic.yaml", "--set", "synthetic.scans=1"];
+    for (extra, word) in [
+        (vec!["--set", "num_class=1099511627776"], "65536"),
+        (vec!["--set", "free_resolution=0.0001", "--set", "max_range=-1"], "free_resolution"),
+    ] {
+        let mut args = synthetic.to_vec();
+        args.extend(extra.iter().copied());
+        args.extend(["--out", s(&out)]);
+        let o = mlmap(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(word), "{extra:?}: {err}");
+        assert!(o.status.code() == Some(1), "{extra:?}: not a clean error exit: {:?}", o.status);
+    }
+    let o = mlmap(&["--threads", "100000", "info", "whatever.mlmap"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.code() == Some(1) && err.contains("--threads 100000"), "{err}");
+}

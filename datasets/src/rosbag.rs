@@ -74,6 +74,20 @@ fn pick_topic(
 impl RosBagSource {
     pub fn open(path: impl AsRef<Path>, options: BagOptions) -> Result<Self, DatasetError> {
         let path = path.as_ref().to_path_buf();
+        // The rosbag crate indexes past the end of a truncated file (a recorder
+        // killed mid-write) and panics; that is a bad file, not a crash.
+        let read = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| Self::read(path.clone(), options)));
+        read.unwrap_or_else(|panic| {
+            let why = panic
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| panic.downcast_ref::<&str>().copied())
+                .unwrap_or("unreadable records");
+            Err(DatasetError::invalid(&path, format!("truncated or corrupt bag ({why})")))
+        })
+    }
+
+    fn read(path: std::path::PathBuf, options: BagOptions) -> Result<Self, DatasetError> {
         let bad = |m: String| DatasetError::invalid(&path, m);
         let bag = RosBag::new(&path).map_err(|e| DatasetError::Io { path: path.clone(), source: e })?;
         // Connections from the bag's index, then only the two topics' payloads.

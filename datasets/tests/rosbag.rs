@@ -41,3 +41,31 @@ fn a_bag_without_poses_or_with_a_wrong_topic_is_a_named_error() {
     let e = RosBagSource::open(&bag, asked).err().unwrap().to_string();
     assert!(e.contains("no topic /nope") && e.contains("/luminar_pointcloud"), "{e}");
 }
+
+/// A bag cut short (a recorder killed mid-write) at any point is an error
+/// naming the file, never a panic.
+#[test]
+fn a_truncated_bag_is_an_error_naming_it() {
+    let Some(bag) = shared("la3dm-sim/sim_structured/sim_structured.bag") else { return };
+    let bytes = std::fs::read(&bag).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let mut errors = 0;
+    for cut in [13, 100, 4096, bytes.len() / 10, bytes.len() / 2, bytes.len() * 9 / 10, bytes.len() - 1] {
+        let path = dir.path().join(format!("cut_{cut}.bag"));
+        std::fs::write(&path, &bytes[..cut]).unwrap();
+        match RosBagSource::open(&path, BagOptions { pose_tolerance: 0.2, ..Default::default() }) {
+            Err(e) => {
+                let e = e.to_string();
+                assert!(e.contains(&format!("cut_{cut}.bag")), "the error does not name the file: {e}");
+                errors += 1;
+            }
+            Ok(source) => {
+                // What a partial bag still holds must read cleanly.
+                for i in 0..source.len() {
+                    let _ = source.scan(i);
+                }
+            }
+        }
+    }
+    assert!(errors >= 5, "only {errors} of 7 truncated bags were refused");
+}
