@@ -135,6 +135,33 @@ pub struct RawConfig {
     pub warnings: Vec<String>,
 }
 
+/// How deep `[`/`{` may nest in a configuration; the YAML parser takes
+/// minutes over a few hundred kilobytes of brackets before it gives up.
+const MAX_FLOW_DEPTH: usize = 64;
+
+/// The deepest nesting of flow brackets in `text`, outside quoted strings and comments.
+fn flow_depth(text: &str) -> usize {
+    let (mut depth, mut deepest, mut quote, mut comment) = (0usize, 0usize, None::<char>, false);
+    let mut previous = ' ';
+    for c in text.chars() {
+        match (quote, c) {
+            _ if comment => comment = c != '\n',
+            (Some(q), _) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '\'' | '"') => quote = Some(c),
+            (None, '#') if previous.is_whitespace() => comment = true,
+            (None, '[' | '{') => {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            (None, ']' | '}') => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        previous = c;
+    }
+    deepest
+}
+
 #[derive(Clone, Debug)]
 enum Origin {
     File(PathBuf),
@@ -159,6 +186,10 @@ impl RawConfig {
     }
 
     fn merge_yaml(&mut self, text: &str, name: &str, origin: Origin) -> Result<()> {
+        let depth = flow_depth(text);
+        if depth > MAX_FLOW_DEPTH {
+            fail!("config {name}: brackets nested {depth} deep (at most {MAX_FLOW_DEPTH})");
+        }
         let doc: Value = serde_yaml_ng::from_str(text).map_err(|e| config_error!("config {name}: {e}"))?;
         let map = match doc {
             Value::Mapping(m) => m,
@@ -304,6 +335,15 @@ mod tests {
         assert_eq!(c.f64_or("sf2", 0.0), 10.0);
         assert_eq!(c.f64_or("ell", 0.0), 0.5);
         assert_eq!(c.path("dir").unwrap(), d.path().join("data/seq"));
+    }
+
+    #[test]
+    fn deeply_nested_brackets_are_refused_quickly() {
+        let deep = format!("layers: {}{}", "[".repeat(100_000), "]".repeat(100_000));
+        // The depth in the message says it was refused before the parser ran.
+        let e = RawConfig::default().load_str(&deep, "deep.yaml").unwrap_err().to_string();
+        assert!(e.contains("deep.yaml") && e.contains("100000 deep"), "{e}");
+        assert_eq!(flow_depth("a: '[[[' # {{{\nb: [1, {c: 2}]"), 2);
     }
 
     #[test]

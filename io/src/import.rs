@@ -12,6 +12,9 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use octomap_bridge::{AnyTree, Leaf};
 
+/// The most cells a truth map may expand to (about 1.6 GB).
+pub const MAX_TRUTH_CELLS: usize = 1 << 27;
+
 /// The known cells of an OctoMap tree at its finest resolution.
 #[derive(Clone, Debug)]
 pub struct TruthMap {
@@ -28,12 +31,22 @@ impl TruthMap {
             AnyTree::OcTree(t) => (t.resolution(), t.leaves()?),
             AnyTree::ColorOcTree(t) => (t.resolution(), t.leaves()?),
         };
-        Ok(TruthMap::from_leaves(resolution, &leaves))
+        TruthMap::from_leaves(resolution, &leaves).with_context(|| format!("cannot import {}", path.display()))
     }
 
-    /// Expands leaves (of any depth) to the voxels of `resolution`.
-    pub fn from_leaves(resolution: f64, leaves: &[Leaf]) -> TruthMap {
-        let mut cells = Vec::new();
+    /// Expands leaves (of any depth) to the voxels of `resolution`; a tree
+    /// whose pruned leaves stand for more than [`MAX_TRUTH_CELLS`] voxels is an
+    /// error (a few bytes of `.bt` can describe 8 × 32768³ of them).
+    pub fn from_leaves(resolution: f64, leaves: &[Leaf]) -> Result<TruthMap> {
+        let voxels = leaves.iter().map(|l| (l.size / resolution).round().max(1.0).powi(3)).sum::<f64>();
+        if voxels > MAX_TRUTH_CELLS as f64 {
+            anyhow::bail!(
+                "its {} leaves expand to {voxels:.3e} cells of {resolution} m, more than {MAX_TRUTH_CELLS} \
+                 (a truth map must be known cell by cell)",
+                leaves.len()
+            );
+        }
+        let mut cells = Vec::with_capacity(voxels as usize);
         for leaf in leaves {
             let n = (leaf.size / resolution).round().max(1.0) as i32;
             let lo = |c: f64| ((c - leaf.size / 2.0) / resolution).round() as i32;
@@ -49,7 +62,7 @@ impl TruthMap {
         }
         cells.sort_unstable_by_key(|(c, _)| *c);
         cells.dedup_by_key(|(c, _)| *c);
-        TruthMap { resolution, cells }
+        Ok(TruthMap { resolution, cells })
     }
 
     /// Centre of a cell, `(k + ½)·res` per axis.
@@ -60,5 +73,25 @@ impl TruthMap {
 
     pub fn occupied(&self) -> usize {
         self.cells.iter().filter(|(_, o)| *o).count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn leaf(size: f64, depth: u8) -> Leaf {
+        Leaf { x: size / 2.0, y: size / 2.0, z: size / 2.0, size, depth, log_odds: 2.0, color: None }
+    }
+
+    #[test]
+    fn pruned_leaves_expand_unless_they_stand_for_too_many_cells() {
+        let t = TruthMap::from_leaves(0.1, &[leaf(0.2, 15), leaf(0.1, 16)]).unwrap();
+        assert_eq!(t.cells.len(), 8, "a 2×2×2 leaf and a voxel inside it");
+        assert_eq!(t.occupied(), 8);
+        // Eight leaves just under the root: 8 × 32768³ cells, from a 2-byte .bt body.
+        let huge: Vec<Leaf> = (0..8).map(|_| leaf(0.1 * 32768.0, 1)).collect();
+        let e = TruthMap::from_leaves(0.1, &huge).unwrap_err().to_string();
+        assert!(e.contains("8 leaves") && e.contains("more than"), "{e}");
     }
 }
