@@ -270,6 +270,8 @@ fn run(cli: &Cli) -> Result<()> {
                 bail!("--start {first}: {} has {} scans", source.describe(), source.len());
             }
             std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+            // Found now, not after every scan is mapped.
+            tempfile::NamedTempFile::new_in(out).with_context(|| format!("cannot write into {}", out.display()))?;
             let t = Instant::now();
             let bar = progress::bar((source.len() - first) as u64, "mapping");
             for i in first..source.len() {

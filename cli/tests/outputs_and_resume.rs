@@ -124,3 +124,12 @@ fn absurd_sizes_are_errors_before_any_work() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.code() == Some(1) && err.contains("--threads 100000"), "{err}");
 }
+
+/// A folder the run cannot write into is found before any scan is mapped
+/// (`/proc/self` exists and takes no files, for root too).
+#[test]
+fn an_unwritable_output_folder_is_found_before_mapping() {
+    let o = mlmap(&["run", "--dataset", "config/datasets/synthetic.yaml", "--out", "/proc/self"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("cannot write into /proc/self"), "{err}");
+}
