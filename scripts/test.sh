@@ -19,5 +19,15 @@ if ! rosparam get /rosdistro >/dev/null 2>&1; then
   rosparam get /rosdistro >/dev/null || { echo "test: roscore did not start (see $ROS_HOME/roscore.log)" >&2; exit 1; }
 fi
 
+# Skipped tests (data, master, onnxruntime or octomap-tools missing) are
+# counted from the log core::testing::skip appends to, and listed at the end.
+export MLMAP_SKIP_LOG="$PWD/.build/skipped-tests.log"
+rm -f "$MLMAP_SKIP_LOG"
 cargo test --release --workspace "$@"
 .venv/bin/python -m pytest -q training
+if [ -s "$MLMAP_SKIP_LOG" ]; then
+  echo "test: $(wc -l < "$MLMAP_SKIP_LOG") skips (set MLMAP_REQUIRE_DATA=1 to make a skip fail):"
+  sort "$MLMAP_SKIP_LOG" | uniq -c | sed 's/^/  /'
+else
+  echo "test: no test skipped"
+fi

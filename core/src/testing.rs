@@ -1,4 +1,4 @@
-//! Test skips that CI turns into failures.
+//! Test skips that CI turns into failures, and that the test command counts.
 
 /// Says why a test returns early for lack of something outside the
 /// repository (the shared data, a ROS master, onnxruntime, octomap-tools).
@@ -9,4 +9,11 @@ pub fn skip(reason: &str) {
         panic!("MLMAP_REQUIRE_DATA=1 and this test would skip: {reason}");
     }
     eprintln!("SKIPPED {reason}");
+    // The harness hides a passing test's output; the test command reads this file.
+    if let Some(log) = std::env::var_os("MLMAP_SKIP_LOG") {
+        use std::io::Write;
+        if let Ok(mut f) = std::fs::OpenOptions::new().create(true).append(true).open(log) {
+            let _ = writeln!(f, "{}", reason.replace('\n', " "));
+        }
+    }
 }
