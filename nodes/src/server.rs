@@ -341,8 +341,16 @@ impl MapServer {
                     .collect();
                 per_block.extend(chunk.iter().map(|&key| block_cells(&map, key, &drawings)));
             }
-            for (k, &j) in members.iter().enumerate() {
-                cells[j] = Some(keys.iter().zip(&per_block).map(|(&key, d)| (key, d[k].clone())).collect());
+            // From per block and drawing to per drawing and block, moving the cells.
+            let mut of_topic: Vec<Vec<(BlockKey, Vec<DrawnCell>)>> =
+                members.iter().map(|_| Vec::with_capacity(keys.len())).collect();
+            for (&key, drawn) in keys.iter().zip(per_block) {
+                for (k, d) in drawn.into_iter().enumerate() {
+                    of_topic[k].push((key, d));
+                }
+            }
+            for (&j, c) in members.iter().zip(of_topic) {
+                cells[j] = Some(c);
                 whole[j] = topics[j].stale;
             }
         }

@@ -71,6 +71,11 @@ fn play_semantickitti_into_node_and_save_the_offline_map() {
     assert_same_maps(&live, &offline);
 }
 
+/// A 2 m × 1 m patch of 200 points at height 0.5, starting at `x`.
+fn patch(x: f32) -> Vec<[f32; 3]> {
+    (0..200).map(|i| [x + (i % 20) as f32 * 0.1, 1.0 + (i / 20) as f32 * 0.1, 0.5]).collect()
+}
+
 fn send_tf(tf: &rosrust::Publisher<TFMessage>, child: &str, stamp: rosrust::Time) {
     let mut t = TransformStamped::default();
     t.header.frame_id = "map".into();
@@ -110,8 +115,7 @@ fn malformed_clouds_leave_the_node_alive_and_the_map_untouched() {
     let stamp = rosrust::now();
     send_tf(&tf, "lidar", stamp);
     std::thread::sleep(Duration::from_millis(200));
-    let points: Vec<[f32; 3]> =
-        (0..200).map(|i| [1.0 + (i % 20) as f32 * 0.1, 1.0 + (i / 20) as f32 * 0.1, 0.5]).collect();
+    let points = patch(1.0);
     let labels = vec![2.0f32; points.len()];
     let good = encode("lidar", stamp, &points, &[("label", &labels)]);
 
@@ -188,9 +192,7 @@ fn a_killed_node_resumes_its_autosaved_map() {
         let stamp = rosrust::now();
         send_tf(&tf, "lidar", stamp);
         std::thread::sleep(Duration::from_millis(200));
-        let points: Vec<[f32; 3]> =
-            (0..200).map(|i| [x + (i % 20) as f32 * 0.1, 1.0 + (i / 20) as f32 * 0.1, 0.5]).collect();
-        clouds.send(encode("lidar", stamp, &points, &[("label", &vec![2.0; points.len()])])).unwrap();
+        clouds.send(encode("lidar", stamp, &patch(x), &[("label", &[2.0; 200])])).unwrap();
         std::thread::sleep(Duration::from_millis(500));
     };
     let saved_scans = || mlmap::setup::load_map(&map_file).map(|m| m.scans()).unwrap_or(0);
