@@ -24,6 +24,7 @@ use anyhow::{anyhow, Result};
 use mlmap::config::RawConfig;
 use mlmap_core::{BlockKey, CellKind, InsertReport, Map, Scan};
 use mlmap_io::export::{export, ExportOptions, Format};
+use rayon::prelude::*;
 
 use crate::drawings::{block_cells, plan, Drawing, DrawnCell};
 use crate::live::LiveDrawing;
@@ -339,7 +340,7 @@ impl MapServer {
                         (map.layer(&topics[j].live.layer).expect("topic of a map layer").0, &topics[j].live.drawing)
                     })
                     .collect();
-                per_block.extend(chunk.iter().map(|&key| block_cells(&map, key, &drawings)));
+                per_block.par_extend(chunk.par_iter().map(|&key| block_cells(&map, key, &drawings)));
             }
             // From per block and drawing to per drawing and block, moving the cells.
             let mut of_topic: Vec<Vec<(BlockKey, Vec<DrawnCell>)>> =
@@ -355,7 +356,7 @@ impl MapServer {
             }
         }
         let extract_ms = start.elapsed().as_secs_f64() * 1e3;
-        // Marker work stays on this one thread: the inserts keep rayon's pool.
+        // Building and sending stay on this thread: run on rayon's pool too, they slowed inserts.
         let frame = &self.frame;
         let drawn: Vec<(usize, bool)> = topics
             .iter_mut()

@@ -15,6 +15,8 @@ struct Counts {
     skipped: u64,
     insert_ms: Vec<f64>,
     markers_ms: Vec<f64>,
+    /// Per cloud, the time of the marker update that published it.
+    markers_ms_by_cloud: Vec<f64>,
     latency_ms: Vec<f64>,
 }
 
@@ -59,12 +61,16 @@ impl Stats {
     pub fn markers(&self, ms: f64, latencies: impl IntoIterator<Item = f64>) {
         self.with(|c| {
             c.markers_ms.push(ms);
+            let before = c.latency_ms.len();
             c.latency_ms.extend(latencies);
+            let clouds = c.latency_ms.len() - before;
+            c.markers_ms_by_cloud.extend(std::iter::repeat_n(ms, clouds));
         });
     }
 
     pub fn to_json(&self) -> Value {
         let c = self.0.lock().expect("stats lock");
+        let by_cloud = &c.markers_ms_by_cloud;
         json!({
             "received": c.received,
             "mapped": c.mapped,
@@ -74,9 +80,9 @@ impl Stats {
             "markers_ms": percentiles(&c.markers_ms),
             "latency_ms": percentiles(&c.latency_ms),
             "latency_samples": c.latency_ms.len(),
-            // Whether marker cost grows with the map: the first and the last 100 updates.
-            "markers_ms_first_100": percentiles(&c.markers_ms[..c.markers_ms.len().min(100)]),
-            "markers_ms_last_100": percentiles(&c.markers_ms[c.markers_ms.len().saturating_sub(100)..]),
+            // Whether marker cost grows with the map: the updates that published the first and the last 100 clouds.
+            "markers_ms_first_100": percentiles(&by_cloud[..by_cloud.len().min(100)]),
+            "markers_ms_last_100": percentiles(&by_cloud[by_cloud.len().saturating_sub(100)..]),
         })
     }
 }
@@ -105,5 +111,7 @@ mod tests {
         assert_eq!((j["received"].as_u64(), j["mapped"].as_u64(), j["dropped"].as_u64()), (Some(2), Some(1), Some(1)));
         assert_eq!(j["insert_ms"]["max"], 12.0);
         assert_eq!(j["latency_ms"]["p95"], 50.0);
+        // Both clouds were published by the one 4 ms update.
+        assert_eq!(j["markers_ms_first_100"]["max"], 4.0);
     }
 }
