@@ -1,6 +1,7 @@
-//! OctoMap interop end to end: `.bt` / `.ot` / PLY / PNG exports of real maps,
-//! read by Debian's octomap-tools; `.bt` round trip; the OctoMap baseline; and
-//! `mlmap eval occupancy` against the la3dm simulations' `map.bt`.
+//! OctoMap interop end to end: `.bt` / `.ot` / PLY / PNG exports of maps of the
+//! built-in synthetic world, read by Debian's octomap-tools; `.bt` round trip;
+//! the OctoMap baseline; and `mlmap eval occupancy` against the la3dm
+//! simulations' `map.bt` (the only test that needs the shared data).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -52,12 +53,17 @@ fn tool(name: &str) -> bool {
     found
 }
 
-/// Maps `world` with the LA3DM occupancy method (the library, like `mlmap run`) and saves it.
-fn occupancy_map(world: &str, compat: &str, dir: &Path) -> (Map, PathBuf) {
+/// `--set` overrides for a small exact-compat map of the synthetic world: two scans,
+/// mapped to 10 m (its LiDAR sees 35 m), keep it fast.
+const SMALL_SYNTHETIC: &[&str] = &["compat=exact", "scan_num=2", "max_range=10"];
+
+/// Maps `config/datasets/{dataset}.yaml` with the LA3DM occupancy method and the
+/// `--set` style overrides `sets` (the library, like `mlmap run`) and saves it.
+fn occupancy_map(dataset: &str, sets: &[&str], dir: &Path) -> (Map, PathBuf) {
     let cfg = mlmap::config::load(
         Some(&repo("config/methods/la3dm_bgkoctomap.yaml")),
-        Some(&repo(&format!("config/datasets/{world}.yaml"))),
-        &[format!("compat={compat}")],
+        Some(&repo(&format!("config/datasets/{dataset}.yaml"))),
+        &sets.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
     )
     .unwrap();
     let mut map = mlmap::setup::new_map(&cfg).unwrap();
@@ -65,7 +71,7 @@ fn occupancy_map(world: &str, compat: &str, dir: &Path) -> (Map, PathBuf) {
     for i in 0..scans.len() {
         map.insert(&scans.scan(i).unwrap()).unwrap();
     }
-    let path = dir.join(format!("{world}_{compat}.mlmap"));
+    let path = dir.join(format!("{dataset}.mlmap"));
     mlmap::setup::save_map(&map, &path).unwrap();
     (map, path)
 }
@@ -103,9 +109,8 @@ fn the_mlmap_and_octomap_lattices_coincide() {
 
 #[test]
 fn bt_and_ot_exports_are_read_by_octomap_tools_and_round_trip() {
-    let Some(_) = data() else { return };
     let dir = tempfile::tempdir().unwrap();
-    let (map, path) = occupancy_map("sim_structured", "exact", dir.path());
+    let (map, path) = occupancy_map("synthetic", SMALL_SYNTHETIC, dir.path());
     let m = path.to_str().unwrap();
     let bt = dir.path().join("occ.bt");
     let ot = dir.path().join("occ.ot");
@@ -154,7 +159,6 @@ fn bt_and_ot_exports_are_read_by_octomap_tools_and_round_trip() {
 
 #[test]
 fn semantic_colour_octree_keeps_the_palette_colours() {
-    let Some(_) = data() else { return };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sem");
     mlmap(&[
@@ -162,51 +166,56 @@ fn semantic_colour_octree_keeps_the_palette_colours() {
         "--method",
         repo("config/methods/semantic_bki.yaml").to_str().unwrap(),
         "--dataset",
-        repo("config/datasets/sim_unstructured_annotated.yaml").to_str().unwrap(),
+        repo("config/datasets/synthetic.yaml").to_str().unwrap(),
         "--set",
-        "scan_num=3",
+        "scan_num=2",
+        "--set",
+        "max_range=10",
         "--out",
         out.to_str().unwrap(),
     ]);
     let m = out.join("map.mlmap");
     let ot = dir.path().join("sem.ot");
-    // Four toy classes match no shipped label set by name or count: --labels is required.
-    let refused = Command::new(env!("CARGO_BIN_EXE_mlmap"))
-        .args(["export", m.to_str().unwrap(), "--format", "ot", "--out", ot.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(!refused.status.success());
-    assert!(String::from_utf8_lossy(&refused.stderr).contains("--labels"));
-    let r = mlmap_json(&[
-        "export",
-        m.to_str().unwrap(),
-        "--format",
-        "ot",
-        "--labels",
-        "nclt",
-        "--out",
-        ot.to_str().unwrap(),
-    ]);
-    assert_eq!(r["palette"], "nclt");
-    assert_eq!(r["field"], "class");
+    // A label set that is neither built in nor a file, or has fewer classes than the layer, is refused.
+    let toy = repo("config/labels/toy.yaml");
+    for (labels, why) in
+        [("nosuch", "label set `nosuch` not found"), (toy.to_str().unwrap(), "has 4 classes, layer `semantic` has 14")]
+    {
+        let refused = Command::new(env!("CARGO_BIN_EXE_mlmap"))
+            .args(["export", m.to_str().unwrap(), "--format", "ot", "--labels", labels, "--out", ot.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&refused.stderr);
+        assert!(!refused.status.success() && err.contains(why), "--labels {labels}: {err}");
+    }
 
     let map = mlmap::setup::load_map(&m).unwrap();
-    let nclt = mlmap_datasets_palette("nclt");
-    let AnyTree::ColorOcTree(tree) = AnyTree::read(&ot).unwrap() else { panic!("a ColorOcTree") };
-    let leaves = tree.leaves().unwrap();
     let (l, g) = map.layer("semantic").unwrap();
     let known = mlmap_io::export::known_cells(&map, l, g);
-    assert_eq!(leaves.len(), known.len());
     let by_cell: HashMap<[i32; 3], u32> = known.iter().map(|(c, v)| (c.0, v.class.unwrap())).collect();
     let geo = map.geometry();
-    let mut classes = std::collections::BTreeSet::new();
-    for leaf in &leaves {
-        let class = by_cell[&geo.cell_of([leaf.x, leaf.y, leaf.z]).unwrap().0];
-        classes.insert(class);
-        assert_eq!(leaf.color, Some(nclt[class as usize]), "class {class}");
-        assert_eq!(leaf.occupancy() > 0.5, class != 0);
+    // The layer's class names are the synthetic label set's, so its palette is found
+    // without --labels; an explicit --labels (NCLT's, also 14 classes) replaces it.
+    for (labels, palette) in [(None, "synthetic"), (Some("nclt"), "nclt")] {
+        let mut args = vec!["export", m.to_str().unwrap(), "--format", "ot", "--out", ot.to_str().unwrap()];
+        args.extend(labels.iter().flat_map(|l| ["--labels", l]));
+        let r = mlmap_json(&args);
+        assert_eq!(r["palette"], palette);
+        assert_eq!(r["field"], "class");
+
+        let colours = mlmap_datasets_palette(palette);
+        let AnyTree::ColorOcTree(tree) = AnyTree::read(&ot).unwrap() else { panic!("a ColorOcTree") };
+        let leaves = tree.leaves().unwrap();
+        assert_eq!(leaves.len(), known.len());
+        let mut classes = std::collections::BTreeSet::new();
+        for leaf in &leaves {
+            let class = by_cell[&geo.cell_of([leaf.x, leaf.y, leaf.z]).unwrap().0];
+            classes.insert(class);
+            assert_eq!(leaf.color, Some(colours[class as usize]), "{palette} class {class}");
+            assert_eq!(leaf.occupancy() > 0.5, class != 0);
+        }
+        assert!(classes.len() >= 3, "classes seen: {classes:?}");
     }
-    assert!(classes.len() >= 3, "classes seen: {classes:?}");
     if tool("convert_octree") {
         let o = Command::new("convert_octree").arg(&ot).arg(dir.path().join("c.ot")).output().unwrap();
         assert!(o.status.success());
@@ -234,9 +243,8 @@ fn shipped_label_sets_are_valid() {
 
 #[test]
 fn ply_has_per_layer_fields_and_one_point_per_known_cell() {
-    let Some(_) = data() else { return };
     let dir = tempfile::tempdir().unwrap();
-    let (map, path) = occupancy_map("sim_unstructured", "exact", dir.path());
+    let (map, path) = occupancy_map("synthetic", SMALL_SYNTHETIC, dir.path());
     let ply = dir.path().join("cells.ply");
     let r = mlmap_json(&["export", path.to_str().unwrap(), "--format", "ply", "--out", ply.to_str().unwrap()]);
     let bytes = std::fs::read(&ply).unwrap();
@@ -267,9 +275,8 @@ fn ply_has_per_layer_fields_and_one_point_per_known_cell() {
 
 #[test]
 fn png_export_draws_the_occupied_columns() {
-    let Some(_) = data() else { return };
     let dir = tempfile::tempdir().unwrap();
-    let (_, path) = occupancy_map("sim_structured", "exact", dir.path());
+    let (_, path) = occupancy_map("synthetic", SMALL_SYNTHETIC, dir.path());
     let png = dir.path().join("top.png");
     let r = mlmap_json(&["export", path.to_str().unwrap(), "--format", "png", "--out", png.to_str().unwrap()]);
     assert!(r["items"].as_u64().unwrap() > 1000);
@@ -281,7 +288,6 @@ fn png_export_draws_the_occupied_columns() {
 
 #[test]
 fn octomap_baseline_writes_a_tree_and_reports_time_per_scan() {
-    let Some(_) = data() else { return };
     let dir = tempfile::tempdir().unwrap();
     let bt = dir.path().join("octomap.bt");
     let r = mlmap_json(&[
@@ -289,9 +295,12 @@ fn octomap_baseline_writes_a_tree_and_reports_time_per_scan() {
         "--method",
         repo("config/methods/la3dm_bgkoctomap.yaml").to_str().unwrap(),
         "--dataset",
-        repo("config/datasets/sim_structured.yaml").to_str().unwrap(),
+        repo("config/datasets/synthetic.yaml").to_str().unwrap(),
         "--set",
         "scan_num=4",
+        // synthetic.yaml sets no map max_range (unlimited); one set here must reach OctoMap.
+        "--set",
+        "max_range=20",
         "--prob-hit",
         "0.8",
         "--out",
@@ -300,7 +309,7 @@ fn octomap_baseline_writes_a_tree_and_reports_time_per_scan() {
     assert_eq!(r["scans"], 4);
     assert_eq!(r["scan_ms"].as_array().unwrap().len(), 4);
     assert!(r["per_scan_ms"]["median"].as_f64().unwrap() > 0.0);
-    assert_eq!(r["max_range"], 8.0);
+    assert_eq!(r["max_range"], 20.0);
     assert!((r["prob_hit"].as_f64().unwrap() - 0.8).abs() < 1e-5);
     assert!((r["prob_miss"].as_f64().unwrap() - 0.4).abs() < 1e-5);
     let tree = OcTree::read_bt(&bt).unwrap();
@@ -333,7 +342,7 @@ fn eval_occupancy_scores_bki_maps_and_the_octomap_baseline() {
     let Some(d) = data() else { return };
     let dir = tempfile::tempdir().unwrap();
     let truth = d.join("sim_unstructured/map.bt");
-    let (_, path) = occupancy_map("sim_unstructured", "exact", dir.path());
+    let (_, path) = occupancy_map("sim_unstructured", &["compat=exact"], dir.path());
     let bki = mlmap_json(&["eval", "occupancy", "--truth", truth.to_str().unwrap(), "--map", path.to_str().unwrap()]);
     check_eval(&bki);
     assert_eq!(bki["layer"], "occupancy");

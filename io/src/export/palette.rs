@@ -37,11 +37,21 @@ fn shipped_label_sets() -> Vec<LabelSet> {
 /// The palette of a semantic layer: `--labels NAME` if given, else the label set
 /// with the layer's class names, else the only shipped set with its class count.
 pub fn resolve_palette(layer: &dyn Layer, labels: Option<&str>) -> Result<Palette> {
+    let count = layer.channels() as u32;
     if let Some(name) = labels {
-        return Ok(Palette::from_label_set(&label_set_named(&RawConfig::default(), name)?));
+        let set = label_set_named(&RawConfig::default(), name)?;
+        // Fewer colours than classes would draw the rest in one "other" colour, silently.
+        if set.num_classes() < count {
+            bail!(
+                "--labels {name}: label set `{}` has {} classes, layer `{}` has {count}",
+                set.name,
+                set.num_classes(),
+                layer.name()
+            );
+        }
+        return Ok(Palette::from_label_set(&set));
     }
     let names = layer.class_names();
-    let count = layer.channels() as u32;
     let sets = shipped_label_sets();
     if !names.is_empty() {
         let by_names: Vec<&LabelSet> = sets
