@@ -6,6 +6,7 @@ use std::time::Instant;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use mlmap::core::atomic;
+use mlmap::core::output_dir::StagedDir;
 use mlmap::{config, dataset, setup};
 use mlmap_cli::{bench, eval, progress, summary};
 use serde_json::json;
@@ -269,9 +270,15 @@ fn run(cli: &Cli) -> Result<()> {
             if first > source.len() {
                 bail!("--start {first}: {} has {} scans", source.describe(), source.len());
             }
-            std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
             // Found now, not after every scan is mapped.
-            tempfile::NamedTempFile::new_in(out).with_context(|| format!("cannot write into {}", out.display()))?;
+            if out.is_dir() {
+                tempfile::tempfile_in(out).with_context(|| format!("cannot write into {}", out.display()))?;
+            }
+            // The map and its summary replace the previous run's together.
+            let staged = StagedDir::new(out, &["map.mlmap", "summary.json"])?;
+            if !staged.is_whole() {
+                eprintln!("warning: {} is replaced file by file (it holds the working folder)", out.display());
+            }
             let t = Instant::now();
             let bar = progress::bar((source.len() - first) as u64, "mapping");
             for i in first..source.len() {
@@ -281,14 +288,18 @@ fn run(cli: &Cli) -> Result<()> {
             }
             bar.finish_and_clear();
             let seconds = t.elapsed().as_secs_f64();
+            setup::save_map(&map, &staged.path().join("map.mlmap"))?;
             let path = out.join("map.mlmap");
-            setup::save_map(&map, &path)?;
             let s = summary::summarize(&map, Some(&path));
             let mut v = serde_json::to_value(&s)?;
             v["seconds"] = json!(seconds);
             v["dataset"] = json!(source.describe());
             v["config"] = c.to_json();
-            atomic::write_bytes_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&v)?.as_bytes())?;
+            atomic::write_bytes_atomic(
+                &staged.path().join("summary.json"),
+                serde_json::to_string_pretty(&v)?.as_bytes(),
+            )?;
+            staged.commit()?;
             print(cli.json, &v, || format!("{}map written to {} ({seconds:.2} s)\n", s.table(), path.display()));
         }
         Command::Query { map, point } => {

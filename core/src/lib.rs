@@ -28,6 +28,7 @@ pub mod integrate;
 pub mod kernel;
 pub mod layer;
 pub mod map;
+pub mod output_dir;
 pub mod par;
 pub mod prepare;
 pub mod radix;
