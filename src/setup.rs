@@ -24,6 +24,17 @@ pub fn map_params(cfg: &RawConfig) -> Result<MapParams> {
     Ok(MapParams { geometry, kernel, prepare, seed: cfg.i64_or("seed", 0) as u64 })
 }
 
+/// The configuration's own warnings (deprecated or ignored keys) and those
+/// of its map parameters ([`MapParams::warnings`]), for the CLI and the nodes
+/// to print before any work.
+pub fn warnings(cfg: &RawConfig) -> Vec<String> {
+    let mut all = cfg.warnings.clone();
+    if let Ok(params) = map_params(cfg) {
+        all.extend(params.warnings());
+    }
+    all
+}
+
 /// An empty map with the configured layers of the built-in kinds.
 pub fn new_map(cfg: &RawConfig) -> Result<Map> {
     new_map_with(cfg, &Registry::builtin())
@@ -96,7 +107,8 @@ mod tests {
         for file in &files {
             for method in [None, Some(method.as_path())] {
                 let cfg = load(method, Some(file), &[]).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
-                assert!(cfg.warnings.is_empty(), "{}: {:?}", file.display(), cfg.warnings);
+                let warnings = warnings(&cfg);
+                assert!(warnings.is_empty(), "{}: {warnings:?}", file.display());
                 map_params(&cfg).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
                 new_map(&cfg).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
                 if cfg.has("label_set") {
@@ -104,6 +116,18 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn implausible_scales_are_warned_about_and_plausible_ones_not() {
+        let warned = |sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            warnings(&load(None, None, &sets).unwrap()).join("\n")
+        };
+        assert_eq!(warned(&["resolution=0.1", "ell=0.2"]), "");
+        assert!(warned(&["ell=1e-9"]).contains("under half the resolution 0.1 m"));
+        assert!(warned(&["resolution=1e4"]).contains("resolution 10000 m: cells larger than 10 m"));
+        assert!(warned(&["resolution=0.01", "ell=1"]).contains("mapping will be slow"));
     }
 
     #[test]

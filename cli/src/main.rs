@@ -210,7 +210,7 @@ fn load_config(a: &ConfigArgs) -> Result<config::RawConfig> {
     if let Some(exe) = a.original {
         mlmap::original::apply(&mut c, exe)?;
     }
-    for w in &c.warnings {
+    for w in mlmap::setup::warnings(&c) {
         eprintln!("warning: {w}");
     }
     Ok(c)

@@ -31,6 +31,31 @@ impl MapParams {
         self.prepare.compat
     }
 
+    /// Valid values a user may mean but rarely does, each as a sentence:
+    /// a kernel shorter than half a cell (most cells get no evidence), cells
+    /// over 10 m, or a kernel reaching more than 20 cells (every point then
+    /// touches tens of thousands of cells).
+    pub fn warnings(&self) -> Vec<String> {
+        let (resolution, ell) = (self.geometry.resolution(), self.kernel.ell);
+        let mut out = Vec::new();
+        if ell < resolution / 2.0 {
+            out.push(format!(
+                "ell {ell} m is under half the resolution {resolution} m: points reach almost no cell but their own"
+            ));
+        }
+        if resolution > 10.0 {
+            out.push(format!("resolution {resolution} m: cells larger than 10 m"));
+        }
+        if ell > 20.0 * resolution {
+            out.push(format!(
+                "ell {ell} m reaches {:.0} cells of {resolution} m: every point updates ~{:.0e} cells; mapping will be slow",
+                ell / resolution,
+                (2.0 * ell / resolution).powi(3)
+            ));
+        }
+        out
+    }
+
     /// Checks every value as the constructors do (a map file's header is
     /// parsed without them).
     pub fn validate(&self) -> Result<()> {

@@ -62,7 +62,7 @@ pub fn node_config() -> Result<RawConfig> {
     for name in unknown {
         rosrust::ros_err!("{source}: unknown parameter `{}/{name}`, ignored", rosrust::name());
     }
-    for w in &cfg.warnings {
+    for w in mlmap::setup::warnings(&cfg) {
         rosrust::ros_warn!("{w}");
     }
     Ok(cfg)
