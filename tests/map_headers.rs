@@ -81,3 +81,56 @@ fn layers_of_absurd_size_are_refused_before_allocating() {
     let e = mlmap::setup::new_map(&cfg).err().expect("2^40 classes").to_string();
     assert!(e.contains("semantic") && e.contains("65536"), "{e}");
 }
+
+#[test]
+fn a_hundred_thousand_classes_are_refused_before_mapping() {
+    let mut cfg = RawConfig::default();
+    cfg.load_str("num_class: 100000\n", "test").unwrap();
+    let e = mlmap::setup::new_map(&cfg).err().expect("100000 classes").to_string();
+    assert!(e.contains("100000") && e.contains("65536"), "{e}");
+}
+
+/// `core::file`: saving and loading give the same bytes; a cut at every
+/// length, a wrong magic or version and a flipped bit are errors naming the
+/// file, never a panic.
+#[test]
+fn map_files_round_trip_and_any_damage_is_an_error() {
+    let map = map();
+    let bytes = mlmap_core::file::to_bytes(&map);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("toy.mlmap");
+    mlmap::setup::save_map(&map, &path).unwrap();
+    assert!(std::fs::read(&path).unwrap() == bytes, "save writes to_bytes");
+    let back = mlmap::setup::load_map(&path).unwrap();
+    assert!(mlmap_core::file::to_bytes(&back) == bytes, "load gives the saved map");
+    assert_eq!(back.scans(), 1);
+
+    for cut in 0..bytes.len() {
+        let e = load_error(&bytes[..cut]);
+        assert!(e.contains("<memory>"), "cut at {cut}: {e}");
+    }
+    let damaged = |at: usize, value: u8| {
+        let mut b = bytes.clone();
+        b[at] = value;
+        load_error(&b)
+    };
+    assert!(damaged(0, b'X').contains("bad magic"));
+    assert!(damaged(8, 99).contains("format version 99"));
+    let last_block_byte = bytes.len() - 5;
+    assert!(damaged(last_block_byte, bytes[last_block_byte] ^ 1).contains("checksum"));
+}
+
+/// Saving reserves about the file's size: not every class's dense planes,
+/// nor the planes the map holds (mostly zeros, which the file leaves out).
+#[test]
+fn saving_reserves_what_is_stored_not_the_dense_size() {
+    let mut cfg = RawConfig::default();
+    cfg.load_str("resolution: 0.2\nblock_depth: 6\nnum_class: 20\nell: 0.5\nfree_resolution: 100\n", "test").unwrap();
+    let mut map = mlmap::setup::new_map(&cfg).unwrap();
+    let points: Vec<[f32; 3]> =
+        (0..100).map(|i| [3.0 + (i % 10) as f32 * 0.1, 3.0 + (i / 10) as f32 * 0.1, 3.0]).collect();
+    let labels = Some(vec![1; points.len()]);
+    map.insert(&Scan { points, labels, origin: [3.5, 3.5, 4.0], ..Default::default() }).unwrap();
+    let bytes = mlmap_core::file::to_bytes(&map);
+    assert!(bytes.capacity() <= 2 * bytes.len(), "{} bytes reserved for {}", bytes.capacity(), bytes.len());
+}

@@ -124,14 +124,9 @@ pub fn to_bytes(map: &Map) -> Vec<u8> {
             .collect(),
     };
     let json = serde_json::to_vec(&header).expect("header serialises");
-    // What is stored (planes with evidence, and the masks), not the dense size.
-    let stats: usize = grids
-        .iter()
-        .map(|g| {
-            let cells = g.cells_per_block();
-            g.len() * (8 + cells.div_ceil(8)) + g.planes() * cells * 4
-        })
-        .sum();
+    // Keys and cell masks are always written; the values grow as they come, so
+    // saving needs about the file's size, not the map's planes (mostly zeros).
+    let stats: usize = grids.iter().map(|g| g.len() * (8 + g.cells_per_block().div_ceil(8))).sum();
     let mut out = Vec::with_capacity(8 + 4 + 8 + json.len() + stats + 4);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
