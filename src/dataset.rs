@@ -413,6 +413,23 @@ mod tests {
     }
 
     #[test]
+    fn tartanair_honours_scan_num_and_refuses_frames_without_poses() {
+        let tmp = tempfile::tempdir().unwrap();
+        original_trajectory(tmp.path());
+        assert_eq!(open(&config(tmp.path(), "scan_num: 2\n")).unwrap().len(), 1, "id 2 only");
+        assert_eq!(open(&config(tmp.path(), "tartanair_layout: raw\nscan_num: 1\n")).unwrap().len(), 2);
+        let mut cfg = config(tmp.path(), "");
+        cfg.set("scan_num=2").unwrap();
+        assert_eq!(open(&cfg).unwrap().len(), 1, "--set scan_num=2");
+
+        // Pose lines 0..=2 for frames 2 and 3.
+        std::fs::write(tmp.path().join("pose_left.txt"), "0 0 0 0 0 0 1\n".repeat(3)).unwrap();
+        let err = format!("{:#}", open(&config(tmp.path(), "")).err().unwrap());
+        assert!(err.contains("pose_left.txt") && err.contains("3 pose lines") && err.contains("up to 3"), "{err}");
+        assert_eq!(open(&config(tmp.path(), "scan_num: 2\n")).unwrap().len(), 1, "frames with poses still map");
+    }
+
+    #[test]
     fn an_explicit_tartanair_layout_wins_and_a_bad_one_is_an_error() {
         let tmp = tempfile::tempdir().unwrap();
         original_trajectory(tmp.path());

@@ -206,7 +206,20 @@ impl TartanAir {
                 ))
             }
             Some(n) => n,
-            None => poses.len() - 1,
+            None => {
+                let frames = last_depth_id(&dir, options.layout);
+                if let Some(id) = frames.filter(|&id| id >= poses.len()) {
+                    return Err(DatasetError::invalid(
+                        &path,
+                        format!(
+                            "{} pose lines, but depth_left/ holds frames up to {id}: the poses are incomplete \
+                             (set scan_num to map the frames that have poses)",
+                            poses.len()
+                        ),
+                    ));
+                }
+                poses.len() - 1
+            }
         };
         let world = options.layout.world_from_ned();
         let camera_to_world = poses
@@ -385,6 +398,19 @@ impl CameraSource for TartanAir {
     fn stride(&self) -> usize {
         self.options.stride
     }
+}
+
+/// The highest frame id of the layout's depth files in `depth_left/` (`None`: none, or no folder).
+fn last_depth_id(dir: &Path, layout: TartanAirLayout) -> Option<usize> {
+    let suffix = match layout {
+        TartanAirLayout::Raw => "_left_depth.npy",
+        TartanAirLayout::Original => "_left_depth.png",
+    };
+    std::fs::read_dir(dir.join("depth_left"))
+        .ok()?
+        .flatten()
+        .filter_map(|e| e.file_name().to_str()?.strip_suffix(suffix)?.parse::<usize>().ok())
+        .max()
 }
 
 /// Reads `pose_left.txt`: one `tx ty tz qx qy qz qw` line per frame (trailing blank lines allowed).
