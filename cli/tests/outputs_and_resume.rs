@@ -64,41 +64,59 @@ fn a_failed_export_keeps_the_previous_file() {
     assert_eq!(left.len(), 3, "temporary files were left: {left:?}");
 }
 
-fn run(out: &Path, sets: &[&str], extra: &[&str]) -> std::process::Output {
-    let mut args =
-        vec!["run", "--method", "config/methods/bgkoctomap.yaml", "--dataset", "config/datasets/semantickitti_08.yaml"];
+/// `mlmap run` of a method and dataset into `out`, with `--set`s and extra arguments.
+fn run(method: &str, dataset: &str, out: &Path, sets: &[&str], extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["run", "--method", method, "--dataset", dataset];
     for set in sets {
         args.extend_from_slice(&["--set", set]);
     }
-    args.extend_from_slice(&["--original", "kitti_node", "--set", "resolution=0.3", "--out", s(out)]);
+    args.extend_from_slice(&["--out", s(out)]);
     args.extend_from_slice(extra);
     mlmap(&args)
 }
 
-/// `mlmap run --resume` continues a saved map: two scans, then the other two,
-/// give the map of all four at once, bit for bit (semantics, traversability and
-/// the sampled coupling); a map made with other parameters is refused, naming
-/// what differs.
-#[test]
-fn a_resumed_run_gives_the_uninterrupted_map() {
-    if common::shared_data("semantickitti/sequences/08").is_none() {
-        return;
-    }
+/// Three scans at once, and one then the other two through `--resume`, give
+/// the same map bit for bit; a map made with another `ell` is refused, naming
+/// the kernel.
+fn resumes_exactly(method: &str, dataset: &str, sets: &[&str], extra: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let (whole, half, rest) = (dir.path().join("whole"), dir.path().join("half"), dir.path().join("rest"));
+    let with = |scans: &'static str| -> Vec<&str> { [sets, &[scans]].concat() };
     for (out, scans) in [(&whole, "scan_num=3"), (&half, "scan_num=1")] {
-        let o = run(out, &[scans], &[]);
+        let o = run(method, dataset, out, &with(scans), extra);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     let saved = half.join("map.mlmap");
-    let o = run(&rest, &["scan_num=3"], &["--resume", s(&saved)]);
+    let resume = [extra, &["--resume", s(&saved)]].concat();
+    let o = run(method, dataset, &rest, &with("scan_num=3"), &resume);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (a, b) = (std::fs::read(whole.join("map.mlmap")).unwrap(), std::fs::read(rest.join("map.mlmap")).unwrap());
-    assert!(a == b, "the resumed map differs from the uninterrupted one");
+    assert!(a == b, "{dataset}: the resumed map differs from the uninterrupted one");
 
-    let o = run(&dir.path().join("bad"), &["scan_num=3", "ell=0.5"], &["--resume", s(&saved)]);
+    let o = run(method, dataset, &dir.path().join("bad"), &[&with("scan_num=3")[..], &["ell=0.5"]].concat(), &resume);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("cannot continue") && err.contains("kernel"), "{err}");
+}
+
+/// `mlmap run --resume` continues a saved map of the synthetic world's
+/// multilayer configuration (semantics, traversability, the sampled coupling).
+#[test]
+fn a_resumed_run_gives_the_uninterrupted_map() {
+    resumes_exactly("config/methods/multilayer.yaml", "config/datasets/synthetic.yaml", &["resolution=0.3"], &[]);
+}
+
+/// The same on SemanticKITTI as the original `kitti_node` maps it.
+#[test]
+fn a_resumed_semantickitti_run_gives_the_uninterrupted_map() {
+    if common::shared_data("semantickitti/sequences/08").is_none() {
+        return;
+    }
+    resumes_exactly(
+        "config/methods/bgkoctomap.yaml",
+        "config/datasets/semantickitti_08.yaml",
+        &["resolution=0.3"],
+        &["--original", "kitti_node"],
+    );
 }
 
 /// Parameters that would exhaust memory or threads are refused before any
@@ -110,6 +128,7 @@ fn absurd_sizes_are_errors_before_any_work() {
     let synthetic = ["run", "--dataset", "config/datasets/synthetic.yaml", "--set", "synthetic.scans=1"];
     for (extra, word) in [
         (vec!["--set", "num_class=1099511627776"], "65536"),
+        (vec!["--set", "num_class=100000"], "65536"),
         (vec!["--set", "free_resolution=0.0001", "--set", "max_range=-1"], "free_resolution"),
     ] {
         let mut args = synthetic.to_vec();
