@@ -152,41 +152,68 @@ mod tests {
     }
 }
 
-/// Loads the map at `path` to continue it with the configuration `cfg`: its
-/// map parameters and layers (names, kinds, parameters) must be the ones `cfg`
-/// builds, or the error lists each difference.
-pub fn resume_map_with(cfg: &RawConfig, path: &Path, registry: &Registry) -> Result<Map> {
-    let saved = load_map_with(path, registry)?;
-    let fresh = new_map_with(cfg, registry)?;
-    let mut differences = Vec::new();
-    let (a, b) = (serde_json::to_value(saved.params()).ok(), serde_json::to_value(fresh.params()).ok());
-    if let (Some(serde_json::Value::Object(a)), Some(serde_json::Value::Object(b))) = (a, b) {
-        for (k, v) in &a {
-            if b.get(k) != Some(v) {
-                differences.push(format!("map parameter `{k}`: the map has {v}, the configuration {}", b[k]));
+/// What differs between two maps' parameters and layers (names, kinds,
+/// parameters), one sentence each; empty when one can continue or be added
+/// to the other. `a` and `b` name the two in the sentences.
+pub fn differences(first: &Map, second: &Map, a: &str, b: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let (p, q) = (serde_json::to_value(first.params()).ok(), serde_json::to_value(second.params()).ok());
+    if let (Some(serde_json::Value::Object(p)), Some(serde_json::Value::Object(q))) = (p, q) {
+        for (k, v) in &p {
+            if q.get(k) != Some(v) {
+                out.push(format!("map parameter `{k}`: {a} has {v}, {b} {}", q[k]));
             }
         }
     }
     let layers = |m: &Map| -> Vec<(String, String, serde_json::Value)> {
         m.layers().map(|(l, _)| (l.name().to_string(), l.kind().to_string(), l.params())).collect()
     };
-    let (have, want) = (layers(&saved), layers(&fresh));
+    let (have, want) = (layers(first), layers(second));
     if have.iter().map(|l| (&l.0, &l.1)).ne(want.iter().map(|l| (&l.0, &l.1))) {
         let names = |ls: &[(String, String, serde_json::Value)]| {
             ls.iter().map(|(n, k, _)| format!("{n} ({k})")).collect::<Vec<_>>().join(", ")
         };
-        differences.push(format!("layers: the map has {}, the configuration {}", names(&have), names(&want)));
+        out.push(format!("layers: {a} has {}, {b} {}", names(&have), names(&want)));
     } else {
         for ((name, _, p), (_, _, q)) in have.iter().zip(&want) {
             if p != q {
-                differences.push(format!("layer `{name}`: the map has parameters {p}, the configuration {q}"));
+                out.push(format!("layer `{name}`: {a} has parameters {p}, {b} {q}"));
             }
         }
     }
+    out
+}
+
+/// Loads the map at `path` to continue it with the configuration `cfg`: its
+/// map parameters and layers (names, kinds, parameters) must be the ones `cfg`
+/// builds, or the error lists each difference.
+pub fn resume_map_with(cfg: &RawConfig, path: &Path, registry: &Registry) -> Result<Map> {
+    let saved = load_map_with(path, registry)?;
+    let fresh = new_map_with(cfg, registry)?;
+    let differences = differences(&saved, &fresh, "the map", "the configuration");
     if !differences.is_empty() {
         fail!("cannot continue {} with this configuration: {}", path.display(), differences.join("; "));
     }
     Ok(saved)
+}
+
+/// The sum of the maps at `paths` (BKI statistics without the prior add, so
+/// maps of disjoint scan sets give the map of all of them, up to float
+/// summation order, for layers whose evidence does not read the map). All
+/// must have the first's parameters and layers, or the error names the file
+/// and each difference.
+pub fn merge_maps(paths: &[&Path]) -> Result<Map> {
+    let Some((first, rest)) = paths.split_first() else { fail!("nothing to merge: no map given") };
+    let mut sum = load_map(first)?;
+    for path in rest {
+        let map = load_map(path)?;
+        let differences = differences(&sum, &map, &first.display().to_string(), &path.display().to_string());
+        if !differences.is_empty() {
+            fail!("cannot merge {} into {}: {}", path.display(), first.display(), differences.join("; "));
+        }
+        sum.merge(&map)?;
+    }
+    Ok(sum)
 }
 
 /// As [`resume_map_with`], with the built-in layer kinds.

@@ -89,8 +89,21 @@ enum Command {
         resume: Option<PathBuf>,
         /// First scan to map (default: 0; with --resume, the number of scans the map
         /// holds, which continues an interrupted run of the same dataset).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "scans")]
         start: Option<usize>,
+        /// Map only scans A to B−1 (`A..B`; `A..` to the end): one shard of a
+        /// dataset, for `mlmap merge`.
+        #[arg(long, value_name = "A..B", value_parser = parse_scan_range)]
+        scans: Option<(usize, Option<usize>)>,
+    },
+    /// Add maps of the same parameters and layers (shards of one dataset) into one.
+    Merge {
+        /// The merged map file.
+        #[arg(long)]
+        out: PathBuf,
+        /// The maps to add, at least two.
+        #[arg(required = true, num_args = 2..)]
+        maps: Vec<PathBuf>,
     },
     /// Every layer's value at a point.
     Query {
@@ -216,6 +229,18 @@ fn load_config(a: &ConfigArgs) -> Result<config::RawConfig> {
     Ok(c)
 }
 
+/// `A..B` (half-open, as a Rust range) or `A..` (to the end).
+fn parse_scan_range(s: &str) -> Result<(usize, Option<usize>), String> {
+    let (a, b) = s.split_once("..").ok_or_else(|| format!("`{s}` is not A..B"))?;
+    let number = |t: &str| t.trim().parse::<usize>().map_err(|_| format!("`{t}` in `{s}` is not a scan number"));
+    let first = number(a)?;
+    let end = if b.trim().is_empty() { None } else { Some(number(b)?) };
+    match end {
+        Some(e) if e < first => Err(format!("`{s}` ends before it starts")),
+        _ => Ok((first, end)),
+    }
+}
+
 fn parse_point(s: &str) -> Result<[f64; 3]> {
     let v: Vec<f64> = s
         .split(',')
@@ -259,16 +284,22 @@ fn run(cli: &Cli) -> Result<()> {
             let (v, human) = mlmap_cli::segment::run_cli(model, images, out, threads, *batch, label_set.as_deref())?;
             print(cli.json, &v, || human);
         }
-        Command::Run { cfg, out, resume, start } => {
+        Command::Run { cfg, out, resume, start, scans } => {
             let c = load_config(cfg)?;
             let source = dataset::open(&c)?;
             let mut map = match resume {
                 Some(saved) => setup::resume_map(&c, saved)?,
                 None => setup::new_map(&c)?,
             };
-            let first = start.unwrap_or(if resume.is_some() { map.scans() as usize } else { 0 });
+            let (first, end) = match scans {
+                Some((a, b)) => (*a, b.unwrap_or(source.len())),
+                None => (start.unwrap_or(if resume.is_some() { map.scans() as usize } else { 0 }), source.len()),
+            };
             if first > source.len() {
-                bail!("--start {first}: {} has {} scans", source.describe(), source.len());
+                bail!("first scan {first}: {} has {} scans", source.describe(), source.len());
+            }
+            if end > source.len() {
+                bail!("--scans {first}..{end}: {} has {} scans", source.describe(), source.len());
             }
             // Found now, not after every scan is mapped.
             if out.is_dir() {
@@ -280,8 +311,8 @@ fn run(cli: &Cli) -> Result<()> {
                 eprintln!("warning: {} is replaced file by file (it holds the working folder)", out.display());
             }
             let t = Instant::now();
-            let bar = progress::bar((source.len() - first) as u64, "mapping");
-            for i in first..source.len() {
+            let bar = progress::bar((end - first) as u64, "mapping");
+            for i in first..end {
                 let scan = source.scan(i)?;
                 map.insert(&scan).with_context(|| format!("scan {i} of {}", source.describe()))?;
                 bar.inc(1);
@@ -301,6 +332,17 @@ fn run(cli: &Cli) -> Result<()> {
             )?;
             staged.commit()?;
             print(cli.json, &v, || format!("{}map written to {} ({seconds:.2} s)\n", s.table(), path.display()));
+        }
+        Command::Merge { out, maps } => {
+            let t = Instant::now();
+            let inputs: Vec<&std::path::Path> = maps.iter().map(PathBuf::as_path).collect();
+            let merged = setup::merge_maps(&inputs)?;
+            setup::save_map(&merged, out)?;
+            let s = summary::summarize(&merged, Some(out));
+            let mut v = serde_json::to_value(&s)?;
+            v["inputs"] = json!(maps.iter().map(|p| p.display().to_string()).collect::<Vec<_>>());
+            v["seconds"] = json!(t.elapsed().as_secs_f64());
+            print(cli.json, &v, || format!("{}{} maps merged into {}\n", s.table(), maps.len(), out.display()));
         }
         Command::Query { map, point } => {
             let p = parse_point(point)?;
