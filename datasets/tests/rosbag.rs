@@ -1,10 +1,15 @@
 //! ROS bags as datasets: LA3DM's sim_structured bag (clouds in /map, poses
-//! about 40 ms later) and a bag without poses.
+//! about 40 ms later), a bag without poses, and bags written by the tests'
+//! own writer (clouds read one at a time, truncation at every byte).
+
+mod support;
 
 use std::path::PathBuf;
 
 use mlmap_datasets::rosbag::{BagOptions, RosBagSource};
 use mlmap_datasets::ScanSource;
+use support::bag_writer::BagWriter;
+use support::ros_messages::{CloudMessage, CLOUD_TYPE};
 
 fn shared(rel: &str) -> Option<PathBuf> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data").join(rel);
@@ -68,4 +73,67 @@ fn a_truncated_bag_is_an_error_naming_it() {
         }
     }
     assert!(errors >= 5, "only {errors} of 7 truncated bags were refused");
+}
+
+const SECOND: u64 = 1_000_000_000;
+
+/// Two poses and two clouds in `map`, one chunk per message; the second
+/// cloud's message is cut short when `broken`.
+fn two_cloud_bag(broken: bool) -> Vec<u8> {
+    let points = [[1.0, 2.0, 0.5], [1.5, 2.0, 0.5]];
+    let cloud = |stamp| CloudMessage::xyz_label("map", stamp, &points, &[1, 2]);
+    let mut second = cloud(2 * SECOND).to_ros();
+    if broken {
+        second.truncate(second.len() / 2);
+    }
+    BagWriter::new()
+        .pose("/pose", "map", SECOND, [1.0, 2.0, 1.5], [0.0, 0.0, 0.0, 1.0])
+        .pose("/pose", "map", 2 * SECOND, [1.5, 2.0, 1.5], [0.0, 0.0, 0.0, 1.0])
+        .cloud("/points", &cloud(SECOND))
+        .message("/points", CLOUD_TYPE, 2 * SECOND, second)
+        .chunk_per_message()
+        .finish()
+}
+
+/// Opening a bag reads its index and poses, not its clouds: each cloud is
+/// decoded when asked for, so a bad one is named when it is read and the
+/// others still map.
+#[test]
+fn clouds_are_decoded_when_asked_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("robot.bag");
+    std::fs::write(&path, two_cloud_bag(true)).unwrap();
+    let source = RosBagSource::open(&path, BagOptions::default()).unwrap();
+    assert_eq!(source.len(), 2);
+    let first = source.scan(0).unwrap();
+    assert_eq!(first.points, vec![[1.0, 2.0, 0.5], [1.5, 2.0, 0.5]]);
+    assert_eq!(first.labels, Some(vec![1, 2]));
+    assert_eq!(first.origin, [1.0, 2.0, 1.5]);
+    let e = source.scan(1).unwrap_err().to_string();
+    assert!(e.contains("robot.bag") && e.contains("cloud 1 on /points"), "{e}");
+    assert_eq!(source.scan(0).unwrap().points, first.points, "a cloud can be read again");
+}
+
+/// A bag cut at any byte opens with the clouds it still holds, or is an
+/// error naming it; never a panic.
+#[test]
+fn a_bag_cut_at_any_byte_is_read_or_refused_by_name() {
+    let bytes = two_cloud_bag(false);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cut.bag");
+    let mut refused = 0;
+    for cut in 0..bytes.len() {
+        std::fs::write(&path, &bytes[..cut]).unwrap();
+        match RosBagSource::open(&path, BagOptions::default()) {
+            Err(e) => {
+                assert!(e.to_string().contains("cut.bag"), "cut at {cut}: {e}");
+                refused += 1;
+            }
+            Ok(source) => (0..source.len()).for_each(|i| drop(source.scan(i))),
+        }
+    }
+    // The index is at the end: a cut before it loses every cloud.
+    assert!(refused > bytes.len() / 2, "only {refused} of {} cut bags refused", bytes.len());
+    std::fs::write(&path, &bytes).unwrap();
+    assert_eq!(RosBagSource::open(&path, BagOptions::default()).unwrap().len(), 2);
 }
