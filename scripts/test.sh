@@ -22,9 +22,15 @@ fi
 # Skipped tests (data, master, onnxruntime or octomap-tools missing) are
 # counted from the log core::testing::skip appends to, and listed at the end.
 export MLMAP_SKIP_LOG="$PWD/.build/skipped-tests.log"
-rm -f "$MLMAP_SKIP_LOG"
+# The mutation tests append one line per reader (cases read and refused, panics, hangs).
+export MLMAP_FUZZ_LOG="$PWD/.build/fuzz-summary.log"
+rm -f "$MLMAP_SKIP_LOG" "$MLMAP_FUZZ_LOG"
 cargo test --release --workspace "$@"
 .venv/bin/python -m pytest -q training
+if [ -s "$MLMAP_FUZZ_LOG" ]; then
+  echo "test: mutation tests (scripts/fuzz.sh runs them longer):"
+  sort "$MLMAP_FUZZ_LOG" | sed 's/^/  /'
+fi
 if [ -s "$MLMAP_SKIP_LOG" ]; then
   echo "test: $(wc -l < "$MLMAP_SKIP_LOG") skips (set MLMAP_REQUIRE_DATA=1 to make a skip fail):"
   sort "$MLMAP_SKIP_LOG" | uniq -c | sed 's/^/  /'

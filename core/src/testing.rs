@@ -17,3 +17,5 @@ pub fn skip(reason: &str) {
         }
     }
 }
+
+pub mod fuzz;
