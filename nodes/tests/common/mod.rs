@@ -61,6 +61,10 @@ impl Proc {
 
 impl Drop for Proc {
     fn drop(&mut self) {
+        // Already reaped (a test killed it): its pid may belong to another process now.
+        if self.child.try_wait().ok().flatten().is_some() {
+            return;
+        }
         let pid = self.child.id().to_string();
         let _ = Command::new("kill").args(["-INT", &pid]).status();
         let deadline = Instant::now() + Duration::from_secs(5);
