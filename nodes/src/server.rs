@@ -34,6 +34,9 @@ use crate::msg::visualization_msgs::MarkerArray;
 use crate::octomap_topic::{octomap_messages, BINARY_TOPIC, FULL_TOPIC};
 use crate::stats::Stats;
 
+/// The cells a topic draws, block by block.
+type BlockCells = Vec<(BlockKey, Vec<DrawnCell>)>;
+
 /// The map `resume` names, checked against the configuration: `true` is
 /// `map_file` if it exists (a first start begins empty), a path must exist.
 fn resumed(cfg: &RawConfig, map_file: &Path) -> Result<Option<Map>> {
@@ -321,7 +324,7 @@ impl MapServer {
         for (t, _) in topics.iter_mut().zip(counts).filter(|(_, &n)| n == 0) {
             t.stale |= !blocks.is_empty() || pending.reset;
         }
-        let mut cells: Vec<Option<Vec<(BlockKey, Vec<DrawnCell>)>>> = (0..topics.len()).map(|_| None).collect();
+        let mut cells: Vec<Option<BlockCells>> = (0..topics.len()).map(|_| None).collect();
         let mut whole = vec![false; topics.len()];
         let (stale, fresh): (Vec<usize>, Vec<usize>) = wanted.iter().partition(|&&j| topics[j].stale);
         let mut passes: Vec<(Vec<usize>, Vec<BlockKey>)> = vec![(fresh, blocks.clone())];
