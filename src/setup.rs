@@ -85,73 +85,6 @@ pub fn save_map(map: &Map, path: &Path) -> Result<()> {
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::config::load;
-    use mlmap_datasets::TartanAirLayout;
-
-    /// Every shipped dataset file, alone and after the original method file, gives valid map
-    /// parameters and layers; its label set and TartanAir options resolve where it names them.
-    #[test]
-    fn every_shipped_dataset_config_gives_a_valid_map() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-        let method = root.join("config/methods/bgkoctomap.yaml");
-        let mut files: Vec<_> = std::fs::read_dir(root.join("config/datasets"))
-            .expect("config/datasets exists")
-            .map(|e| e.unwrap().path())
-            .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
-            .collect();
-        files.sort();
-        assert!(files.len() >= 16, "only {} dataset files", files.len());
-        for file in &files {
-            for method in [None, Some(method.as_path())] {
-                let cfg = load(method, Some(file), &[]).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
-                let warnings = warnings(&cfg);
-                assert!(warnings.is_empty(), "{}: {warnings:?}", file.display());
-                map_params(&cfg).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
-                new_map(&cfg).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
-                if cfg.has("label_set") {
-                    crate::dataset::label_set(&cfg).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn implausible_scales_are_warned_about_and_plausible_ones_not() {
-        let warned = |sets: &[&str]| {
-            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-            warnings(&load(None, None, &sets).unwrap()).join("\n")
-        };
-        assert_eq!(warned(&["resolution=0.1", "ell=0.2"]), "");
-        assert!(warned(&["ell=1e-9"]).contains("under half the resolution 0.1 m"));
-        assert!(warned(&["resolution=1e4"]).contains("resolution 10000 m: cells larger than 10 m"));
-        assert!(warned(&["resolution=0.01", "ell=1"]).contains("mapping will be slow"));
-    }
-
-    #[test]
-    fn the_original_tartanair_configs_read_the_original_layout() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/datasets");
-        let cases = [
-            ("tartanair_abandonedfactory_easyp000", 256, 2000, "seg_left", "traversability_gt"),
-            ("tartanair_abandonedfactory_easyp001", 256, 399, "semantic_pred", "traversability_pred"),
-            ("tartanair_neighborhood_easyp005", 18, 687, "semantic_pred", "traversability_pred"),
-        ];
-        for (name, num_class, scan_num, semantic, traversability) in cases {
-            let cfg = load(None, Some(&root.join(format!("{name}.yaml"))), &[]).unwrap();
-            assert_eq!(cfg.i64_or("num_class", 0), num_class, "{name}");
-            let o = crate::dataset::tartanair_camera(&cfg).unwrap();
-            assert_eq!(o.layout, TartanAirLayout::Original, "{name}");
-            assert_eq!((o.fx, o.fy, o.cx, o.cy, o.depth_scaling), (320.0, 320.0, 320.0, 240.0, 2000.0), "{name}");
-            assert_eq!(o.scan_num, Some(scan_num), "{name}");
-            assert_eq!(o.semantic_folder.as_deref(), Some(semantic), "{name}");
-            assert_eq!(o.traversability_folder.as_deref(), Some(traversability), "{name}");
-            assert_eq!(map_params(&cfg).unwrap().prepare.max_range, 15.0, "{name}");
-        }
-    }
-}
-
 /// What differs between two maps' parameters and layers (names, kinds,
 /// parameters), one sentence each; empty when one can continue or be added
 /// to the other. `a` and `b` name the two in the sentences.
@@ -219,4 +152,71 @@ pub fn merge_maps(paths: &[&Path]) -> Result<Map> {
 /// As [`resume_map_with`], with the built-in layer kinds.
 pub fn resume_map(cfg: &RawConfig, path: &Path) -> Result<Map> {
     resume_map_with(cfg, path, &Registry::builtin())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::load;
+    use mlmap_datasets::TartanAirLayout;
+
+    /// Every shipped dataset file, alone and after the original method file, gives valid map
+    /// parameters and layers; its label set and TartanAir options resolve where it names them.
+    #[test]
+    fn every_shipped_dataset_config_gives_a_valid_map() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let method = root.join("config/methods/bgkoctomap.yaml");
+        let mut files: Vec<_> = std::fs::read_dir(root.join("config/datasets"))
+            .expect("config/datasets exists")
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
+            .collect();
+        files.sort();
+        assert!(files.len() >= 16, "only {} dataset files", files.len());
+        for file in &files {
+            for method in [None, Some(method.as_path())] {
+                let cfg = load(method, Some(file), &[]).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+                let warnings = warnings(&cfg);
+                assert!(warnings.is_empty(), "{}: {warnings:?}", file.display());
+                map_params(&cfg).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+                new_map(&cfg).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+                if cfg.has("label_set") {
+                    crate::dataset::label_set(&cfg).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn implausible_scales_are_warned_about_and_plausible_ones_not() {
+        let warned = |sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            warnings(&load(None, None, &sets).unwrap()).join("\n")
+        };
+        assert_eq!(warned(&["resolution=0.1", "ell=0.2"]), "");
+        assert!(warned(&["ell=1e-9"]).contains("under half the resolution 0.1 m"));
+        assert!(warned(&["resolution=1e4"]).contains("resolution 10000 m: cells larger than 10 m"));
+        assert!(warned(&["resolution=0.01", "ell=1"]).contains("mapping will be slow"));
+    }
+
+    #[test]
+    fn the_original_tartanair_configs_read_the_original_layout() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/datasets");
+        let cases = [
+            ("tartanair_abandonedfactory_easyp000", 256, 2000, "seg_left", "traversability_gt"),
+            ("tartanair_abandonedfactory_easyp001", 256, 399, "semantic_pred", "traversability_pred"),
+            ("tartanair_neighborhood_easyp005", 18, 687, "semantic_pred", "traversability_pred"),
+        ];
+        for (name, num_class, scan_num, semantic, traversability) in cases {
+            let cfg = load(None, Some(&root.join(format!("{name}.yaml"))), &[]).unwrap();
+            assert_eq!(cfg.i64_or("num_class", 0), num_class, "{name}");
+            let o = crate::dataset::tartanair_camera(&cfg).unwrap();
+            assert_eq!(o.layout, TartanAirLayout::Original, "{name}");
+            assert_eq!((o.fx, o.fy, o.cx, o.cy, o.depth_scaling), (320.0, 320.0, 320.0, 240.0, 2000.0), "{name}");
+            assert_eq!(o.scan_num, Some(scan_num), "{name}");
+            assert_eq!(o.semantic_folder.as_deref(), Some(semantic), "{name}");
+            assert_eq!(o.traversability_folder.as_deref(), Some(traversability), "{name}");
+            assert_eq!(map_params(&cfg).unwrap().prepare.max_range, 15.0, "{name}");
+        }
+    }
 }

@@ -52,7 +52,8 @@ fn crafted_headers_are_errors_naming_what_is_wrong() {
         edit(&mut h);
         load_error(&join(&good, &h, &blocks))
     };
-    let cases: Vec<(&str, Box<dyn Fn(&mut Value)>)> = vec![
+    type Edit = Box<dyn Fn(&mut Value)>;
+    let cases: Vec<(&str, Edit)> = vec![
         ("channels", Box::new(|h| h["layers"][0]["channels"] = 2_000_000_000u64.into())),
         ("block_depth", Box::new(|h| h["params"]["geometry"]["block_depth"] = 12.into())),
         ("resolution", Box::new(|h| h["params"]["geometry"]["resolution"] = (-0.3).into())),
