@@ -63,6 +63,19 @@ fn folder(cfg: &RawConfig, key: &str, default: &str) -> String {
     cfg.str_or(key, default).trim_end_matches('/').to_string()
 }
 
+/// The label folder a SemanticKITTI sequence's scans take their labels from:
+/// `input_label_prefix` if set (`none` or empty: none, a plain LiDAR sequence
+/// for label-free layers such as occupancy), else `predictions/` where the
+/// sequence has one, else none (KITTI odometry without SemanticKITTI's labels;
+/// a layer that needs labels then refuses the first scan, saying so).
+fn input_label_folder(cfg: &RawConfig, dir: &Path) -> Option<String> {
+    if !cfg.has("input_label_prefix") {
+        return dir.join("predictions").is_dir().then(|| "predictions".to_string());
+    }
+    let prefix = folder(cfg, "input_label_prefix", "");
+    (!prefix.is_empty() && prefix != "none").then_some(prefix)
+}
+
 fn dir(cfg: &RawConfig) -> Result<PathBuf> {
     let d = cfg.path("dir").ok_or_else(|| config_error!("the dataset needs `dir` (the data folder)"))?;
     if !d.is_dir() {
@@ -290,13 +303,14 @@ fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
             }
         }
         "semantickitti" => {
+            let d = dir(cfg)?;
             let options = SemanticKittiOptions {
-                input_labels: Some(folder(cfg, "input_label_prefix", "predictions")),
+                input_labels: input_label_folder(cfg, &d),
                 ground_truth_labels: Some(folder(cfg, "gt_label_prefix", "labels")),
                 scan_num: scan_num(cfg)?,
                 label_set: label_set(cfg)?.unwrap_or_else(LabelSet::semantickitti),
             };
-            Box::new(SemanticKitti::open(dir(cfg)?, options)?)
+            Box::new(SemanticKitti::open(d, options)?)
         }
         "synthetic" => Box::new(synthetic_world(cfg)?),
         "tartanair" | "rgbd" => {
@@ -410,6 +424,52 @@ mod tests {
         let derived = open(&config(tmp.path(), "traversability_from_labels: true\nlabel_set: tartanair\n")).unwrap();
         assert_eq!(derived.rgb(0).unwrap().unwrap().rgb[0], 2);
         assert_eq!(derived.scan(0).unwrap().points[0][2], 4.0, "code default depth_scaling 1000");
+    }
+
+    /// A KITTI odometry sequence of two scans without SemanticKITTI's label folders.
+    fn kitti_odometry(dir: &Path) -> RawConfig {
+        let identity = "1 0 0 0 0 1 0 0 0 0 1 0";
+        std::fs::write(dir.join("calib.txt"), format!("Tr: {identity}\n")).unwrap();
+        std::fs::write(dir.join("poses.txt"), format!("{identity}\n{identity}\n")).unwrap();
+        std::fs::create_dir(dir.join("velodyne")).unwrap();
+        for i in 0..2 {
+            let points: Vec<u8> =
+                (0..50).flat_map(|k| [2.0 + k as f32 * 0.1, 1.0, 0.5, 0.3]).flat_map(f32::to_le_bytes).collect();
+            std::fs::write(dir.join(format!("velodyne/{i:06}.bin")), points).unwrap();
+        }
+        let mut cfg = RawConfig::default();
+        cfg.load_str(&format!("format: semantickitti\ndir: {}\nnum_class: 20\n", dir.display()), "test").unwrap();
+        cfg
+    }
+
+    #[test]
+    fn a_lidar_sequence_without_labels_maps_label_free_layers() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut cfg = kitti_odometry(tmp.path());
+        let scans = open(&cfg).unwrap();
+        assert!(scans.describe().contains("input labels none"), "{}", scans.describe());
+        let scan = scans.scan(0).unwrap();
+        assert!(scan.labels.is_none());
+        // The default layer (semantic) needs labels and says so; occupancy maps the scans.
+        let err = format!("{:#}", crate::setup::new_map(&cfg).unwrap().insert(&scan).unwrap_err());
+        assert!(err.contains("label"), "{err}");
+        cfg.load_str("layers:\n  - type: occupancy\n", "occupancy").unwrap();
+        let mut map = crate::setup::new_map(&cfg).unwrap();
+        map.insert(&scan).unwrap();
+        assert!(map.summary().cells > 0);
+
+        // With a predictions/ folder its labels are read, unless input_label_prefix is null.
+        std::fs::create_dir(tmp.path().join("predictions")).unwrap();
+        for i in 0..2 {
+            std::fs::write(tmp.path().join(format!("predictions/{i:06}.label")), [40u32.to_le_bytes(); 50].concat())
+                .unwrap();
+        }
+        assert!(open(&cfg).unwrap().scan(0).unwrap().labels.is_some());
+        cfg.set("input_label_prefix=none").unwrap();
+        assert!(open(&cfg).unwrap().scan(0).unwrap().labels.is_none());
+        cfg.set("input_label_prefix=labels").unwrap();
+        let err = format!("{:#}", open(&cfg).unwrap().scan(0).unwrap_err());
+        assert!(err.contains("labels/000000.label"), "a named folder that is missing is an error: {err}");
     }
 
     #[test]
