@@ -76,7 +76,8 @@ fn a_killed_run_leaves_the_previous_or_the_new_outputs_whole() {
         let before = complete_outputs(&out);
         let scans = if before == 3 { 2 } else { 3 };
         let mut child = run_command(&out, scans).spawn().unwrap();
-        std::thread::sleep(full.mul_f64(1.1 * moments.next_fraction()));
+        // From early in the run to past its end, where the outputs are swapped in.
+        std::thread::sleep(full.mul_f64(0.3 + moments.next_fraction()));
         let _ = child.kill();
         child.wait().unwrap();
         let after = complete_outputs(&out);
