@@ -31,6 +31,50 @@ pub struct BenchResult {
     pub bytes_per_cell: f64,
 }
 
+/// Saving the benchmarked map to a file and loading it back.
+#[derive(Clone, Debug, Serialize)]
+pub struct FileTiming {
+    pub bytes: u64,
+    pub save_ms: f64,
+    pub load_ms: f64,
+    /// Seconds per GB (10⁹ bytes) of map file.
+    pub save_s_per_gb: f64,
+    pub load_s_per_gb: f64,
+    /// Peak RSS after mapping, after the save (saving streams: no rise), and
+    /// after the load (which holds a second copy of the map beside the first).
+    pub peak_rss_mb_mapped: f64,
+    pub peak_rss_mb_saved: f64,
+    pub peak_rss_mb_loaded: f64,
+}
+
+/// Saves `map` into a temporary folder in `dir` and loads it back, timed.
+pub fn time_map_file(map: &Map, dir: &std::path::Path) -> Result<FileTiming> {
+    let tmp = tempfile::tempdir_in(dir)?;
+    let path = tmp.path().join("bench.mlmap");
+    let peak_rss_mb_mapped = peak_rss_mb();
+    let t = Instant::now();
+    mlmap::setup::save_map(map, &path)?;
+    let save_ms = t.elapsed().as_secs_f64() * 1e3;
+    let peak_rss_mb_saved = peak_rss_mb();
+    let bytes = std::fs::metadata(&path)?.len();
+    let t = Instant::now();
+    let loaded = mlmap::setup::load_map(&path)?;
+    let load_ms = t.elapsed().as_secs_f64() * 1e3;
+    let peak_rss_mb_loaded = peak_rss_mb();
+    drop(loaded);
+    let per_gb = |ms: f64| ms * 1e-3 / (bytes.max(1) as f64 * 1e-9);
+    Ok(FileTiming {
+        bytes,
+        save_ms,
+        load_ms,
+        save_s_per_gb: per_gb(save_ms),
+        load_s_per_gb: per_gb(load_ms),
+        peak_rss_mb_mapped,
+        peak_rss_mb_saved,
+        peak_rss_mb_loaded,
+    })
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct Stage {
     pub name: String,

@@ -420,13 +420,16 @@ fn run(cli: &Cli) -> Result<()> {
             let bar = progress::bar(source.len() as u64, "bench");
             let r = bench::bench(&mut map, source.as_ref(), |_| bar.inc(1))?;
             bar.finish_and_clear();
-            let v = serde_json::to_value(&r)?;
+            let file = bench::time_map_file(&map, &std::env::temp_dir())?;
+            let mut v = serde_json::to_value(&r)?;
+            v["map_file"] = serde_json::to_value(&file)?;
             print(cli.json, &v, || {
                 let stages: Vec<String> =
                     r.stages_ms.iter().map(|s| format!("{} {:.2}", s.name, s.ms.median)).collect();
                 format!(
-                    "{} scans, {} threads, layers {:?}\nper scan: median {:.2} ms  min {:.2}  max {:.2}\nstage medians (ms): {}\npeak RSS {:.1} MB, {} blocks, {} cells, {:.1} bytes/cell\n",
-                    r.scans, r.threads, r.layers, r.per_scan_ms.median, r.per_scan_ms.min, r.per_scan_ms.max, stages.join(", "), r.peak_rss_mb, r.blocks, r.cells, r.bytes_per_cell
+                    "{} scans, {} threads, layers {:?}\nper scan: median {:.2} ms  min {:.2}  max {:.2}\nstage medians (ms): {}\npeak RSS {:.1} MB, {} blocks, {} cells, {:.1} bytes/cell\nmap file {:.1} MB: save {:.0} ms ({:.2} s/GB), load {:.0} ms ({:.2} s/GB); peak RSS after save {:.1} MB\n",
+                    r.scans, r.threads, r.layers, r.per_scan_ms.median, r.per_scan_ms.min, r.per_scan_ms.max, stages.join(", "), r.peak_rss_mb, r.blocks, r.cells, r.bytes_per_cell,
+                    file.bytes as f64 / 1e6, file.save_ms, file.save_s_per_gb, file.load_ms, file.load_s_per_gb, file.peak_rss_mb_saved
                 )
             });
         }

@@ -8,6 +8,7 @@
 //! non-zero cells, per cell a bitmap of non-zero channels and their values);
 //! then a CRC-32 of everything before it.
 
+use std::io::{Read, Write};
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -68,11 +69,12 @@ fn write_block(out: &mut Vec<u8>, block: BlockStats, channels: usize) {
         }
     }
     out.extend_from_slice(&cell_mask);
+    let mut m = vec![0u8; channels.div_ceil(8)];
     for (i, c) in cells.iter().enumerate() {
         if !bit(&cell_mask, i) {
             continue;
         }
-        let mut m = vec![0u8; channels.div_ceil(8)];
+        m.fill(0);
         for (j, v) in c.iter().enumerate() {
             if v.to_bits() != 0 {
                 m[j / 8] |= 1 << (j % 8);
@@ -85,27 +87,49 @@ fn write_block(out: &mut Vec<u8>, block: BlockStats, channels: usize) {
     }
 }
 
-fn read_block(r: &mut Reader, grid: &mut LayerGrid, slot: u32, layer: &str) -> Result<()> {
+/// `what` names the block's layer in errors.
+fn read_block(r: &mut Reader, grid: &mut LayerGrid, slot: u32, what: &str) -> Result<()> {
     let (cells, channels) = (grid.cells_per_block(), grid.channels());
-    let what = format!("block of layer `{layer}`");
-    let cell_mask = r.take(cells.div_ceil(8), &what)?.to_vec();
+    let cell_mask = r.take(cells.div_ceil(8), what)?.to_vec();
+    let mut m = vec![0u8; channels.div_ceil(8)];
     for i in 0..cells {
         if !bit(&cell_mask, i) {
             continue;
         }
-        let m = r.take(channels.div_ceil(8), &what)?.to_vec();
-        for j in 0..channels {
-            if bit(&m, j) {
-                let v = r.take(4, &what)?;
-                grid.plane_mut(slot, j)[i] = f32::from_le_bytes(v.try_into().expect("4 bytes"));
-            }
+        let mask_len = m.len();
+        m.copy_from_slice(r.take(mask_len, what)?);
+        let n = m.iter().map(|b| b.count_ones() as usize).sum::<usize>();
+        let values = r.take(4 * n, what)?;
+        let mut values = values.chunks_exact(4);
+        for j in (0..channels).filter(|&j| bit(&m, j)) {
+            let v = values.next().expect("one value per set bit");
+            grid.plane_mut(slot, j)[i] = f32::from_le_bytes(v.try_into().expect("4 bytes"));
         }
     }
     Ok(())
 }
 
-/// Serialises a map to bytes.
-pub fn to_bytes(map: &Map) -> Vec<u8> {
+/// Passes bytes on and keeps their CRC-32.
+struct Hashing<W> {
+    inner: W,
+    crc: crc32fast::Hasher,
+}
+
+impl<W: Write> Write for Hashing<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.crc.update(&buf[..n]);
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+/// Writes a map file to `out` block by block: saving holds one block's
+/// encoding at a time, never a copy of the file.
+pub fn write_to(map: &Map, out: &mut dyn Write) -> std::io::Result<()> {
     let (params, layers, grids, scans) = map.parts();
     let header = FileHeader {
         params: *params,
@@ -124,45 +148,63 @@ pub fn to_bytes(map: &Map) -> Vec<u8> {
             .collect(),
     };
     let json = serde_json::to_vec(&header).expect("header serialises");
-    // Keys and cell masks are always written; the values grow as they come, so
-    // saving needs about the file's size, not the map's planes (mostly zeros).
-    let stats: usize = grids.iter().map(|g| g.len() * (8 + g.cells_per_block().div_ceil(8))).sum();
-    let mut out = Vec::with_capacity(8 + 4 + 8 + json.len() + stats + 4);
-    out.extend_from_slice(MAGIC);
-    out.extend_from_slice(&VERSION.to_le_bytes());
-    out.extend_from_slice(&(json.len() as u64).to_le_bytes());
-    out.extend_from_slice(&json);
+    let mut w = Hashing { inner: out, crc: crc32fast::Hasher::new() };
+    w.write_all(MAGIC)?;
+    w.write_all(&VERSION.to_le_bytes())?;
+    w.write_all(&(json.len() as u64).to_le_bytes())?;
+    w.write_all(&json)?;
+    let mut block = Vec::new();
     for g in grids {
         for key in g.sorted_keys() {
-            out.extend_from_slice(&key.0.to_le_bytes());
-            write_block(&mut out, g.block(key).expect("listed key"), g.channels());
+            block.clear();
+            block.extend_from_slice(&key.0.to_le_bytes());
+            write_block(&mut block, g.block(key).expect("listed key"), g.channels());
+            w.write_all(&block)?;
         }
     }
-    let crc = crc32fast::hash(&out);
-    out.extend_from_slice(&crc.to_le_bytes());
+    let crc = w.crc.finalize();
+    w.inner.write_all(&crc.to_le_bytes())
+}
+
+/// Serialises a map to bytes.
+pub fn to_bytes(map: &Map) -> Vec<u8> {
+    let mut out = Vec::new();
+    write_to(map, &mut out).expect("writing to memory does not fail");
     out
 }
 
 /// Writes a map atomically: a temporary file in the same folder, fsync, rename.
 pub fn save(map: &Map, path: &Path) -> Result<()> {
-    let bytes = to_bytes(map);
-    crate::atomic::write_bytes_atomic(path, &bytes).map_err(io_err(path))
+    crate::atomic::write_atomic(path, |w| write_to(map, w)).map_err(io_err(path))
 }
 
+/// Reads the parts of a map file in order, from memory or a file.
 struct Reader<'a> {
-    bytes: &'a [u8],
+    src: &'a mut dyn Read,
+    /// Bytes read so far, and the length of what is read (the file without its CRC).
     pos: usize,
+    len: usize,
     path: &'a Path,
+    buf: Vec<u8>,
 }
 
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8]> {
-        if self.bytes.len() - self.pos < n {
+impl Reader<'_> {
+    fn take(&mut self, n: usize, what: &str) -> Result<&[u8]> {
+        if self.len - self.pos < n {
             return Err(file_err(self.path, format!("truncated while reading {what}")));
         }
-        let s = &self.bytes[self.pos..self.pos + n];
+        self.buf.resize(n, 0);
+        self.src.read_exact(&mut self.buf).map_err(io_err(self.path))?;
         self.pos += n;
-        Ok(s)
+        Ok(&self.buf)
+    }
+
+    fn u32(&mut self, what: &str) -> Result<u32> {
+        Ok(u32::from_le_bytes(self.take(4, what)?.try_into().expect("4 bytes")))
+    }
+
+    fn u64(&mut self, what: &str) -> Result<u64> {
+        Ok(u64::from_le_bytes(self.take(8, what)?.try_into().expect("8 bytes")))
     }
 }
 
@@ -172,26 +214,66 @@ pub struct MapFile {
     pub grids: Vec<LayerGrid>,
 }
 
+/// The smallest map file: magic, version, header length, CRC.
+const MIN_LEN: usize = MAGIC.len() + 4 + 8 + 4;
+
 /// Parses and verifies map-file bytes.
 pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<MapFile> {
-    if bytes.len() < MAGIC.len() + 4 + 8 + 4 {
+    if bytes.len() < MIN_LEN {
         return Err(file_err(path, format!("too short ({} bytes) to be a map file", bytes.len())));
-    }
-    if &bytes[..8] != MAGIC {
-        return Err(file_err(path, "not an mlmap file (bad magic)"));
     }
     let body = &bytes[..bytes.len() - 4];
     let stored = u32::from_le_bytes(bytes[bytes.len() - 4..].try_into().expect("4 bytes"));
-    let mut r = Reader { bytes: body, pos: 8, path };
-    let version = u32::from_le_bytes(r.take(4, "version")?.try_into().expect("4 bytes"));
+    parse(&mut &body[..], body.len(), stored, crc32fast::hash(body), path)
+}
+
+/// Reads and verifies a map file in two passes, its checksum then its
+/// content, so that loading holds the map and a buffer, never the whole file.
+pub fn from_file(path: &Path) -> Result<MapFile> {
+    use std::io::{Seek, SeekFrom};
+    let mut file = std::fs::File::open(path).map_err(io_err(path))?;
+    let len = file.metadata().map_err(io_err(path))?.len() as usize;
+    if len < MIN_LEN {
+        return Err(file_err(path, format!("too short ({len} bytes) to be a map file")));
+    }
+    let body = len - 4;
+    let mut crc = crc32fast::Hasher::new();
+    let mut reader = std::io::BufReader::with_capacity(1 << 20, &mut file);
+    let mut left = body;
+    while left > 0 {
+        let chunk = std::io::BufRead::fill_buf(&mut reader).map_err(io_err(path))?;
+        if chunk.is_empty() {
+            return Err(file_err(path, "the file shrank while it was read"));
+        }
+        let n = chunk.len().min(left);
+        crc.update(&chunk[..n]);
+        std::io::BufRead::consume(&mut reader, n);
+        left -= n;
+    }
+    let mut stored = [0u8; 4];
+    reader.read_exact(&mut stored).map_err(io_err(path))?;
+    drop(reader);
+    file.seek(SeekFrom::Start(0)).map_err(io_err(path))?;
+    let mut src = std::io::BufReader::with_capacity(1 << 20, file).take(body as u64);
+    parse(&mut src, body, u32::from_le_bytes(stored), crc.finalize(), path)
+}
+
+/// Parses a map file's `len` bytes before its CRC from `src`; `stored` and
+/// `computed` are the file's CRC and that of those bytes.
+fn parse(src: &mut dyn Read, len: usize, stored: u32, computed: u32, path: &Path) -> Result<MapFile> {
+    let mut r = Reader { src, pos: 0, len, path, buf: Vec::new() };
+    if r.take(8, "magic")? != MAGIC {
+        return Err(file_err(path, "not an mlmap file (bad magic)"));
+    }
+    let version = r.u32("version")?;
     if version != VERSION {
         return Err(file_err(path, format!("format version {version}; this mlmap reads version {VERSION}")));
     }
-    let header_len = u64::from_le_bytes(r.take(8, "header length")?.try_into().expect("8 bytes")) as usize;
-    if header_len > body.len() {
+    let header_len = r.u64("header length")? as usize;
+    if header_len > len {
         return Err(file_err(path, "truncated or corrupt: header length exceeds the file"));
     }
-    if crc32fast::hash(body) != stored {
+    if computed != stored {
         return Err(file_err(path, "checksum mismatch: the file is truncated or corrupted"));
     }
     let header: FileHeader = serde_json::from_slice(r.take(header_len, "header")?)
@@ -201,7 +283,7 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<MapFile> {
     let cells = header.params.geometry.cells_per_block();
     let min_block = 8 + cells.div_ceil(8);
     let blocks: usize = header.layers.iter().map(|l| l.blocks).fold(0, usize::saturating_add);
-    if blocks > (body.len() - r.pos) / min_block {
+    if blocks > (len - r.pos) / min_block {
         return Err(file_err(path, format!("the header says {blocks} blocks, more than the file can hold")));
     }
     for l in &header.layers {
@@ -229,18 +311,19 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<MapFile> {
     let mut grids = Vec::with_capacity(header.layers.len());
     for l in &header.layers {
         let mut g = LayerGrid::new(l.channels, cells);
+        let what = format!("block of layer `{}`", l.name);
         for _ in 0..l.blocks {
-            let key = BlockKey(u64::from_le_bytes(r.take(8, "block key")?.try_into().expect("8 bytes")));
+            let key = BlockKey(r.u64("block key")?);
             if g.contains(key) {
                 return Err(file_err(path, format!("layer `{}`: block {:?} is stored twice", l.name, key.coord())));
             }
             let slot = g.slot_or_insert(key);
-            read_block(&mut r, &mut g, slot, &l.name)?;
+            read_block(&mut r, &mut g, slot, &what)?;
         }
         grids.push(g);
     }
-    if r.pos != body.len() {
-        return Err(file_err(path, format!("{} unexpected trailing bytes", body.len() - r.pos)));
+    if r.pos != len {
+        return Err(file_err(path, format!("{} unexpected trailing bytes", len - r.pos)));
     }
     Ok(MapFile { header, grids })
 }
@@ -250,8 +333,7 @@ pub fn load<F>(path: &Path, make_layer: F) -> Result<Map>
 where
     F: Fn(&LayerHeader) -> Result<Box<dyn Layer>>,
 {
-    let bytes = std::fs::read(path).map_err(io_err(path))?;
-    let file = from_bytes(&bytes, path)?;
+    let file = from_file(path)?;
     let layers = file.header.layers.iter().map(&make_layer).collect::<Result<Vec<_>>>()?;
     for (l, h) in layers.iter().zip(&file.header.layers) {
         if l.channels() != h.channels {
