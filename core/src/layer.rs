@@ -40,6 +40,15 @@ impl CellState {
     }
 }
 
+/// Whether a cell's evidence says anything: some channel's evidence moves
+/// its f32 posterior parameter off the prior (`prior + e > prior`). Evidence
+/// below half a unit in the last place of the prior (about 6e-11 at prior
+/// 0.001) leaves the posterior equal to the prior, so in `exact` mode such a
+/// cell is UNKNOWN, not a tie that reads as class 0.
+pub fn carries_evidence(evidence: &[f32], prior: f32) -> bool {
+    evidence.iter().any(|&e| e + prior > prior)
+}
+
 /// The most probable class of a Dirichlet (`prior + evidence`), ties to the first class.
 pub fn categorical_argmax(evidence: &[f32], prior: f32) -> usize {
     let mut best = 0;

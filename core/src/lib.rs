@@ -45,7 +45,8 @@ pub use grid::{BlockStats, CellStats, LayerGrid};
 pub use integrate::{integrate, Evidence, FoldRequest, FoldTarget, Folds, IntegrateReport, Plan, PlanCache, Support};
 pub use kernel::{KernelForm, KernelTable, SparseKernel};
 pub use layer::{
-    categorical_argmax, CellKind, CellState, CellValue, Layer, LayerView, NearbyReader, Posterior, UpdateContext,
+    carries_evidence, categorical_argmax, CellKind, CellState, CellValue, Layer, LayerView, NearbyReader, Posterior,
+    UpdateContext,
 };
 pub use map::{FoldReport, InsertReport, LayerReport, LayerSummary, Map, MapParams, MapSummary};
 pub use prepare::{prepare, PrepareParams, PreparedScan};

@@ -1,6 +1,9 @@
 //! The occupancy layer as a map plugin.
 
-use mlmap_core::{CellKind, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result, UpdateContext};
+use mlmap_core::{
+    carries_evidence, CellKind, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan, Result,
+    UpdateContext,
+};
 
 use crate::params::OccupancyParams;
 use crate::posterior::occupancy_value;
@@ -54,11 +57,34 @@ impl Layer for OccupancyLayer {
         match stats {
             None => CellValue::unknown(),
             // la3dm: cells of an allocated block keep the prior and are judged by it, as in LA3DM.
-            Some(e) => occupancy_value(e, &self.params, self.compat == Compat::La3dm || e[0] + e[1] > 0.0),
+            // exact: evidence too small to move the prior (core::carries_evidence) is none.
+            Some(e) => {
+                let known =
+                    carries_evidence(&e[..1], self.params.prior_a) || carries_evidence(&e[1..], self.params.prior_b);
+                occupancy_value(e, &self.params, self.compat == Compat::La3dm || known)
+            }
         }
     }
 
     fn params(&self) -> serde_json::Value {
         serde_json::to_value(&self.params).expect("params serialise")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mlmap_core::CellState;
+
+    #[test]
+    fn evidence_that_cannot_move_the_prior_is_unknown_in_exact_mode() {
+        // Beta(1, 3): p = 0.25 reads FREE wherever the cell counts as observed.
+        let params = OccupancyParams { prior_a: 1.0, prior_b: 3.0, ..Default::default() };
+        let exact = OccupancyLayer::new("occupancy", params.clone(), Compat::Exact).unwrap();
+        let la3dm = OccupancyLayer::new("occupancy", params, Compat::La3dm).unwrap();
+        let faint = [0.0f32, 1e-9]; // 3 + 1e-9 == 3 in f32
+        assert_eq!(exact.value(Some(&faint)).state, CellState::Unknown);
+        assert_eq!(la3dm.value(Some(&faint)).state, CellState::Free);
+        assert_eq!(exact.value(Some(&[0.0, 0.5])).state, CellState::Free);
     }
 }

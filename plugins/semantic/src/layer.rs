@@ -1,8 +1,8 @@
 //! The semantic layer as a map plugin.
 
 use mlmap_core::{
-    categorical_argmax, CellKind, CellState, CellValue, Compat, Folds, Layer, MapError, Posterior, PreparedScan,
-    Result, UpdateContext,
+    carries_evidence, categorical_argmax, CellKind, CellState, CellValue, Compat, Folds, Layer, MapError, Posterior,
+    PreparedScan, Result, UpdateContext,
 };
 
 use crate::params::SemanticParams;
@@ -79,15 +79,17 @@ impl Layer for SemanticLayer {
         match stats {
             None => CellValue::unknown(),
             // la3dm: the original updates every cell of a touched block, so all are known.
-            Some(e) => {
-                dirichlet_value(e, self.params.prior, self.compat == Compat::La3dm || e.iter().any(|&v| v > 0.0))
-            }
+            Some(e) => dirichlet_value(
+                e,
+                self.params.prior,
+                self.compat == Compat::La3dm || carries_evidence(e, self.params.prior),
+            ),
         }
     }
 
     fn state(&self, stats: Option<&[f32]>) -> CellState {
         let Some(e) = stats else { return CellState::Unknown };
-        if self.compat == Compat::Exact && !e.iter().any(|&v| v > 0.0) {
+        if self.compat == Compat::Exact && !carries_evidence(e, self.params.prior) {
             return CellState::Unknown;
         }
         let best = categorical_argmax(e, self.params.prior);
@@ -104,5 +106,27 @@ impl Layer for SemanticLayer {
 
     fn class_names(&self) -> Vec<String> {
         self.params.class_names.clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn layer(compat: Compat) -> SemanticLayer {
+        let params = SemanticParams { num_class: 3, prior: 0.001, class_names: Vec::new() };
+        SemanticLayer::new("semantic", params, compat).unwrap()
+    }
+
+    #[test]
+    fn evidence_that_cannot_move_the_prior_is_unknown_in_exact_mode() {
+        let (exact, la3dm) = (layer(Compat::Exact), layer(Compat::La3dm));
+        let faint = [1e-12f32, 0.0, 0.0]; // 0.001 + 1e-12 == 0.001 in f32: a uniform posterior
+        assert_eq!(exact.value(Some(&faint)).state, CellState::Unknown);
+        assert_eq!(exact.state(Some(&faint)), CellState::Unknown);
+        assert_eq!(la3dm.state(Some(&faint)), CellState::Free, "la3dm keeps the original's tie to class 0");
+        let seen = [0.0f32, 1e-6, 0.0];
+        assert_eq!(exact.value(Some(&seen)).state, CellState::Occupied);
+        assert_eq!(exact.state(Some(&seen)), CellState::Occupied);
     }
 }
