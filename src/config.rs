@@ -51,10 +51,10 @@ const KEYS: &[(&str, Ty, &str)] = &[
     ("dir", Ty::Str, "data folder (relative paths: from the YAML file's folder)"),
     ("prefix", Ty::Str, "PCD file prefix: <dir>/<prefix>_<i>.pcd"),
     ("scan_num", Ty::Int, "number of scans"),
-    ("input_data_prefix", Ty::Str, "SemanticKITTI point folder"),
+    ("input_data_prefix", Ty::Str, "SemanticKITTI point folder in the sequence folder (default velodyne/)"),
     ("input_label_prefix", Ty::Str, "SemanticKITTI input label folder"),
     ("gt_label_prefix", Ty::Str, "SemanticKITTI ground-truth label folder"),
-    ("lidar_pose_file", Ty::Str, "SemanticKITTI pose file"),
+    ("lidar_pose_file", Ty::Str, "SemanticKITTI pose file in the sequence folder (default poses.txt)"),
     ("bag", Ty::Str, "format: rosbag: the .bag file (relative paths: from the YAML file's folder)"),
     ("cloud_topic", Ty::Str, "format: rosbag: the PointCloud2 topic (default: the only one)"),
     ("pose_topic", Ty::Str, "format: rosbag: the PoseStamped topic of the sensor poses (default: the only one)"),
@@ -64,6 +64,11 @@ const KEYS: &[(&str, Ty, &str)] = &[
         "format: rosbag: largest stamp difference between a cloud and its pose (s, default 0.2)",
     ),
     ("label_set", Ty::Str, "label set file (config/labels/*.yaml) or a built-in name"),
+    (
+        "evaluation_map",
+        Ty::Str,
+        "SemanticKITTI: the label set's evaluation map that reads the ground truth (default | original | ...)",
+    ),
     ("synthetic", Ty::Any, "synthetic world configuration"),
     // Read by the original nodes; accepted here, used by the ROS nodes or ignored offline.
     ("topic", Ty::Str, "marker topic (ROS)"),
@@ -133,6 +138,28 @@ fn type_ok(ty: Ty, v: &Value) -> bool {
 pub struct RawConfig {
     values: BTreeMap<String, (Value, Origin)>,
     pub warnings: Vec<String>,
+    /// Each value that replaced a different one from an earlier source: which won and why.
+    pub overrides: Vec<String>,
+}
+
+/// Keys read only by the ROS nodes, or by no one: reported as such, never silently dropped.
+const NOT_USED_OFFLINE: &[(&str, &str)] = &[
+    ("original_size", "unused, as in the original"),
+    ("predict", "unused, as in the original"),
+    ("query", "the S-BKI node's evaluation switch; offline, run `mlmap eval points`"),
+    ("visualize", "the S-BKI node's marker switch; offline, run `mlmap export`"),
+    ("evaluation_result_prefix", "the S-BKI node's evaluation folder; offline, `mlmap eval points --json`"),
+];
+
+/// Why `key` does not change what an offline command computes, if it does not.
+pub fn offline_note(key: &str) -> Option<&'static str> {
+    if let Some((_, why)) = NOT_USED_OFFLINE.iter().find(|(k, _)| *k == key) {
+        return Some(why);
+    }
+    KEYS.iter()
+        .find(|(k, _, _)| *k == key)
+        .filter(|(_, _, what)| what.contains("(ROS"))
+        .map(|_| "read by the ROS nodes")
 }
 
 /// How deep `[`/`{` may nest in a configuration; the YAML parser takes
@@ -165,7 +192,19 @@ fn flow_depth(text: &str) -> usize {
 #[derive(Clone, Debug)]
 enum Origin {
     File(PathBuf),
+    /// Embedded text (a built-in default), by name.
+    Text(String),
     CommandLine,
+}
+
+impl std::fmt::Display for Origin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Origin::File(p) => write!(f, "{}", p.display()),
+            Origin::Text(name) => write!(f, "{name}"),
+            Origin::CommandLine => write!(f, "--set"),
+        }
+    }
 }
 
 impl RawConfig {
@@ -182,7 +221,7 @@ impl RawConfig {
     /// Merges embedded YAML text (a built-in default); its relative paths are
     /// relative to the working directory.
     pub fn load_str(&mut self, text: &str, name: &str) -> Result<()> {
-        self.merge_yaml(text, name, Origin::CommandLine)
+        self.merge_yaml(text, name, Origin::Text(name.to_string()))
     }
 
     fn merge_yaml(&mut self, text: &str, name: &str, origin: Origin) -> Result<()> {
@@ -207,9 +246,27 @@ impl RawConfig {
                 self.values.remove(key);
                 continue;
             }
-            self.values.insert(key.to_string(), (v, origin.clone()));
+            self.insert(key, v, origin.clone());
         }
         Ok(())
+    }
+
+    /// Sets `key`, noting which value it replaces (a later source wins).
+    fn insert(&mut self, key: &str, v: Value, origin: Origin) {
+        if let Some((old, old_origin)) = self.values.get(key) {
+            if *old != v {
+                let why = match origin {
+                    Origin::CommandLine => "--set overrides the files",
+                    _ => "a later file overrides an earlier one: the dataset file overrides the method file, as in the original",
+                };
+                self.overrides.push(format!(
+                    "`{key}`: {} from {origin} overrides {} from {old_origin} ({why})",
+                    show(&v),
+                    show(old)
+                ));
+            }
+        }
+        self.values.insert(key.to_string(), (v, origin));
     }
 
     /// Applies a `key=value` override; the value is parsed as a YAML scalar.
@@ -245,7 +302,7 @@ impl RawConfig {
         if !type_ok(ty, &v) {
             fail!("--set {assignment}: `{key}` expects a {ty:?} value");
         }
-        self.values.insert(key.to_string(), (v, Origin::CommandLine));
+        self.insert(key, v, Origin::CommandLine);
         Ok(())
     }
 
@@ -289,6 +346,34 @@ impl RawConfig {
         }
     }
 
+    /// Each value, the source it came from and, for a key an offline command
+    /// does not use, why (for summaries).
+    pub fn provenance(&self) -> serde_json::Value {
+        let m: serde_json::Map<String, serde_json::Value> = self
+            .values
+            .iter()
+            .map(|(k, (v, origin))| {
+                let mut e = serde_json::json!({ "value": serde_json::to_value(v).unwrap_or_default(), "from": origin.to_string() });
+                if let Some(note) = offline_note(k) {
+                    e["not_used_offline"] = note.into();
+                }
+                (k.clone(), e)
+            })
+            .collect();
+        serde_json::Value::Object(m)
+    }
+
+    /// One line per value: key, value, source, and a note for keys an offline command does not use.
+    pub fn describe(&self) -> Vec<String> {
+        self.values
+            .iter()
+            .map(|(k, (v, origin))| {
+                let note = offline_note(k).map(|n| format!("  (not used here: {n})")).unwrap_or_default();
+                format!("{k:<22} {:<24} {origin}{note}", show(v))
+            })
+            .collect()
+    }
+
     /// Every value as a flat JSON object (for summaries).
     pub fn to_json(&self) -> serde_json::Value {
         let m: serde_json::Map<String, serde_json::Value> = self
@@ -297,6 +382,15 @@ impl RawConfig {
             .map(|(k, (v, _))| (k.clone(), serde_json::to_value(v).unwrap_or(serde_json::Value::Null)))
             .collect();
         serde_json::Value::Object(m)
+    }
+}
+
+/// A value on one line, as YAML writes it (long ones shortened).
+fn show(v: &Value) -> String {
+    let text = serde_json::to_string(v).unwrap_or_default();
+    match text.char_indices().nth(40) {
+        Some((i, _)) => format!("{}…", &text[..i]),
+        None => text,
     }
 }
 
@@ -335,6 +429,39 @@ mod tests {
         assert_eq!(c.f64_or("sf2", 0.0), 10.0);
         assert_eq!(c.f64_or("ell", 0.0), 0.5);
         assert_eq!(c.path("dir").unwrap(), d.path().join("data/seq"));
+        // Which value won, from where, and why.
+        assert_eq!(c.overrides.len(), 2, "{:?}", c.overrides);
+        let o = &c.overrides[0];
+        assert!(
+            o.contains("`resolution`: 0.3 from") && o.contains("d.yaml overrides 0.1 from") && o.contains("m.yaml"),
+            "{o}"
+        );
+        assert!(o.contains("dataset file overrides the method file"), "{o}");
+        assert!(c.overrides[1].starts_with("`ell`: 0.5 from --set overrides 0.3 from"), "{}", c.overrides[1]);
+        assert_eq!(c.provenance()["ell"]["from"], "--set");
+        assert!(c.provenance()["resolution"]["from"].as_str().unwrap().ends_with("d.yaml"));
+        // The same value twice is no override.
+        let again = load(Some(&m), Some(&m), &[]).unwrap();
+        assert!(again.overrides.is_empty(), "{:?}", again.overrides);
+    }
+
+    #[test]
+    fn keys_the_mapper_does_not_use_say_so() {
+        let mut c = RawConfig::default();
+        c.load_str(
+            "resolution: 0.2
+visualize: true
+topic: /occupied_cells_vis_array
+",
+            "f.yaml",
+        )
+        .unwrap();
+        let lines = c.describe();
+        let line = |k: &str| lines.iter().find(|l| l.starts_with(k)).unwrap().clone();
+        assert!(line("visualize").contains("not used here") && line("visualize").contains("mlmap export"), "{lines:?}");
+        assert!(line("topic").contains("ROS nodes"), "{lines:?}");
+        assert!(!line("resolution").contains("not used"), "{lines:?}");
+        assert!(c.provenance()["topic"]["not_used_offline"].is_string());
     }
 
     #[test]

@@ -290,6 +290,9 @@ fn segmented(_: Box<dyn CameraSource>, model: &Path, _: &RawConfig) -> Result<Bo
 
 fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
     let fmt = format(cfg)?;
+    if cfg.has("evaluation_map") && fmt != "semantickitti" {
+        fail!("parameter `evaluation_map` reads SemanticKITTI ground truth; format `{fmt}` has no raw label ids");
+    }
     Ok(match fmt.as_str() {
         "pcd" => {
             let d = dir(cfg)?;
@@ -304,11 +307,21 @@ fn open_plain(cfg: &RawConfig) -> Result<Box<dyn ScanSource>> {
         }
         "semantickitti" => {
             let d = dir(cfg)?;
+            let set = label_set(cfg)?.unwrap_or_else(LabelSet::semantickitti);
+            let ground_truth_label_set = match cfg.get("evaluation_map").and_then(|v| v.as_str()) {
+                Some(name) => {
+                    Some(set.for_evaluation(name).map_err(|e| config_error!("parameter `evaluation_map`: {e}"))?)
+                }
+                None => None,
+            };
             let options = SemanticKittiOptions {
                 input_labels: input_label_folder(cfg, &d),
                 ground_truth_labels: Some(folder(cfg, "gt_label_prefix", "labels")),
                 scan_num: scan_num(cfg)?,
-                label_set: label_set(cfg)?.unwrap_or_else(LabelSet::semantickitti),
+                ground_truth_label_set,
+                label_set: set,
+                points_folder: folder(cfg, "input_data_prefix", "velodyne"),
+                poses_file: cfg.str_or("lidar_pose_file", "poses.txt").to_string(),
             };
             Box::new(SemanticKitti::open(d, options)?)
         }
@@ -470,6 +483,25 @@ mod tests {
         cfg.set("input_label_prefix=labels").unwrap();
         let err = format!("{:#}", open(&cfg).unwrap().scan(0).unwrap_err());
         assert!(err.contains("labels/000000.label"), "a named folder that is missing is an error: {err}");
+    }
+
+    #[test]
+    fn the_point_folder_and_pose_file_keys_are_honoured() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut cfg = kitti_odometry(tmp.path());
+        std::fs::rename(tmp.path().join("velodyne"), tmp.path().join("scans")).unwrap();
+        std::fs::rename(tmp.path().join("poses.txt"), tmp.path().join("trajectory.txt")).unwrap();
+        let err = format!("{:#}", open(&cfg).err().unwrap());
+        assert!(err.contains("velodyne") || err.contains("poses.txt"), "{err}");
+        cfg.set("input_data_prefix=scans/").unwrap();
+        cfg.set("lidar_pose_file=trajectory.txt").unwrap();
+        let scans = open(&cfg).unwrap();
+        assert_eq!(scans.len(), 2);
+        assert_eq!(scans.scan(1).unwrap().len(), 50);
+        // A pose file with one line for two scans names that file.
+        std::fs::write(tmp.path().join("trajectory.txt"), "1 0 0 0 0 1 0 0 0 0 1 0\n").unwrap();
+        let err = format!("{:#}", open(&cfg).err().unwrap());
+        assert!(err.contains("trajectory.txt"), "{err}");
     }
 
     #[test]

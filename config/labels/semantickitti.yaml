@@ -66,6 +66,11 @@ learning_map:
   258: 4    # moving-truck
   259: 5    # moving-other-vehicle
 
+# Other readings of the ground truth for evaluation (`mlmap eval points
+# --label-set NAME`; `default` is learning_map): raw ids whose class differs.
+evaluation_maps:
+  original: {60: 0}   # the original evaluation's reading: lane-marking is unlabelled
+
 # Train ids a ground robot can drive on (road, parking, sidewalk, other-ground, terrain).
 traversable: [9, 10, 11, 12, 17]
 untraversable: [1, 2, 3, 4, 5, 6, 7, 8, 13, 14, 15, 16, 18, 19]

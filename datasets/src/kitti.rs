@@ -27,9 +27,16 @@ pub struct SemanticKittiOptions {
     pub input_labels: Option<String>,
     /// Label folder with the ground truth for evaluation.
     pub ground_truth_labels: Option<String>,
-    /// Scans `0..scan_num`; `None` means every `velodyne/*.bin` file.
+    /// Scans `0..scan_num`; `None` means every `.bin` file of the point folder.
     pub scan_num: Option<usize>,
     pub label_set: LabelSet,
+    /// Folder of the `NNNNNN.bin` point files (the original's `input_data_prefix`).
+    pub points_folder: String,
+    /// The pose file, one `P_i` per line (the original's `lidar_pose_file`).
+    pub poses_file: String,
+    /// How the ground truth's raw ids become classes, where it differs from
+    /// `label_set` (an evaluation map, [`LabelSet::for_evaluation`]).
+    pub ground_truth_label_set: Option<LabelSet>,
 }
 
 impl Default for SemanticKittiOptions {
@@ -40,6 +47,9 @@ impl Default for SemanticKittiOptions {
             ground_truth_labels: Some("labels".to_string()),
             scan_num: None,
             label_set: LabelSet::semantickitti(),
+            points_folder: "velodyne".to_string(),
+            poses_file: "poses.txt".to_string(),
+            ground_truth_label_set: None,
         }
     }
 }
@@ -61,10 +71,10 @@ impl SemanticKitti {
         let dir = sequence_dir.as_ref().to_path_buf();
         let len = match options.scan_num {
             Some(n) => n,
-            None => count_velodyne_files(&dir.join("velodyne"))?,
+            None => count_velodyne_files(&dir.join(&options.points_folder))?,
         };
         let velodyne_to_camera = read_velodyne_to_camera(&dir.join("calib.txt"))?;
-        let to_map = read_poses(&dir.join("poses.txt"), len)?
+        let to_map = read_poses(&dir.join(&options.poses_file), len)?
             .iter()
             .map(|camera_pose| camera_pose.compose(&velodyne_to_camera))
             .collect();
@@ -102,7 +112,7 @@ impl SemanticKitti {
     }
 
     pub fn velodyne_path(&self, i: usize) -> PathBuf {
-        self.dir.join("velodyne").join(format!("{i:06}.bin"))
+        self.dir.join(&self.options.points_folder).join(format!("{i:06}.bin"))
     }
 
     pub fn label_path(&self, prefix: &str, i: usize) -> PathBuf {
@@ -129,15 +139,21 @@ impl SemanticKitti {
         let Some(prefix) = &self.options.ground_truth_labels else {
             return Err(DatasetError::invalid(&self.dir, "no ground-truth label folder is configured"));
         };
-        self.labels(prefix, i)
+        let set = self.options.ground_truth_label_set.as_ref().unwrap_or(&self.options.label_set);
+        self.labels_as(prefix, i, set)
     }
 
     /// Class ids of scan `i` from any label folder of the sequence.
     pub fn labels(&self, prefix: &str, i: usize) -> Result<Vec<u32>, DatasetError> {
+        self.labels_as(prefix, i, &self.options.label_set)
+    }
+
+    fn labels_as(&self, prefix: &str, i: usize, set: &LabelSet) -> Result<Vec<u32>, DatasetError> {
         self.check_index(i)?;
         let velodyne = self.velodyne_path(i);
         let size = std::fs::metadata(&velodyne).map_err(|e| DatasetError::io(&velodyne, e))?.len();
-        self.class_ids(prefix, i, velodyne_point_count(&velodyne, size)?)
+        let raw = read_raw_labels(&self.label_path(prefix, i), velodyne_point_count(&velodyne, size)?)?;
+        Ok(raw.into_iter().map(|id| set.map_raw(id)).collect())
     }
 
     fn class_ids(&self, prefix: &str, i: usize, points: usize) -> Result<Vec<u32>, DatasetError> {

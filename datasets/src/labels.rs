@@ -43,6 +43,10 @@ pub struct LabelSet {
     pub traversable: Vec<u32>,
     #[serde(default)]
     pub untraversable: Vec<u32>,
+    /// Other readings of the ground truth for evaluation, by name: raw ids
+    /// whose class differs from `learning_map` (`mlmap eval points --label-set NAME`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub evaluation_maps: BTreeMap<String, BTreeMap<u32, u32>>,
 }
 
 impl LabelSet {
@@ -59,6 +63,24 @@ impl LabelSet {
             LabelSet::from_yaml(Path::new(&format!("config/labels/{n}.yaml (built in)")), text)
                 .expect("built-in label files are valid (checked by a unit test)")
         })
+    }
+
+    /// This set with the evaluation map `name` applied to its learning map
+    /// (`default`: the learning map itself).
+    pub fn for_evaluation(&self, name: &str) -> Result<LabelSet, String> {
+        if name == "default" {
+            return Ok(self.clone());
+        }
+        let overrides = self.evaluation_maps.get(name).ok_or_else(|| {
+            let known: Vec<&str> =
+                std::iter::once("default").chain(self.evaluation_maps.keys().map(String::as_str)).collect();
+            format!("label set `{}` has no evaluation map `{name}` (it has: {})", self.name, known.join(", "))
+        })?;
+        let mut set = self.clone();
+        let mut map = set.learning_map.take().unwrap_or_else(|| (0..self.num_classes()).map(|c| (c, c)).collect());
+        map.extend(overrides);
+        set.learning_map = Some(map);
+        Ok(set)
     }
 
     /// Names of the built-in label sets.
@@ -101,6 +123,11 @@ impl LabelSet {
         };
         for (&raw, &id) in self.learning_map.iter().flatten() {
             known(&format!("learning_map entry {raw}"), id)?;
+        }
+        for (name, map) in &self.evaluation_maps {
+            for (&raw, &id) in map {
+                known(&format!("evaluation map `{name}` entry {raw}"), id)?;
+            }
         }
         for &id in &self.traversable {
             known("traversable", id)?;

@@ -170,6 +170,7 @@ pub fn label_set() -> LabelSet {
         learning_map: None,
         traversable: with(true),
         untraversable: with(false),
+        evaluation_maps: Default::default(),
     }
 }
 

@@ -140,6 +140,18 @@ fn hand_made_sequence_composes_pose_and_calibration() {
 }
 
 #[test]
+fn an_evaluation_map_changes_the_ground_truth_only() {
+    let fixture = Fixture::new();
+    let original = LabelSet::semantickitti().for_evaluation("original").expect("built-in evaluation map");
+    let options = SemanticKittiOptions { ground_truth_label_set: Some(original), ..Default::default() };
+    let kitti = SemanticKitti::open(fixture.path(), options).expect("opens");
+    assert_eq!(kitti.ground_truth(1).ok(), Some(vec![9, 0]), "road stays road, lane-marking is unlabelled");
+    assert_eq!(kitti.scan(1).expect("scan 1").labels, Some(vec![1, 0]), "the input labels keep the learning map");
+    let e = LabelSet::semantickitti().for_evaluation("nope").unwrap_err();
+    assert!(e.contains("nope") && e.contains("original"), "{e}");
+}
+
+#[test]
 fn without_label_folders_scans_have_no_labels() {
     let fixture = Fixture::new();
     let options = SemanticKittiOptions { input_labels: None, ground_truth_labels: None, ..Default::default() };
