@@ -285,7 +285,7 @@ pub fn run(out: &Path, sets: &[String]) -> Result<DemoOutcome> {
     let truth_samples: Vec<_> = samples.iter().map(|(p, t)| t.sample_at(*p)).collect();
     let truth = eval::cell_truth(&truth_samples, &map);
     let voxel = eval::eval_voxels(&map, &TRAVERSABILITY_LAYERS, &truth, &eval::last_network_call(&input.scans, &map))?;
-    let semantic = eval::eval_points_with(&map, "semantic", input.scans.len(), &[], |i| {
+    let semantic = eval::eval_points_with(&map, "semantic", input.scans.len(), &[], &Default::default(), |i| {
         Ok((input.scans[i].clone(), input.truth[i].clone()))
     })?;
     let variance = eval::mean_variance(&map, &TRAVERSABILITY_LAYERS)?;
@@ -308,7 +308,7 @@ pub fn run(out: &Path, sets: &[String]) -> Result<DemoOutcome> {
             "semantic_traversability_mapping": row_json(&voxel.layers[1].1),
             "cells": voxel.cells,
         },
-        "semantic_miou": { "segmentation": semantic.input_miou, "mapping": semantic.map_miou },
+        "semantic_miou": { "segmentation": semantic.input.miou, "mapping": semantic.final_map.as_ref().map(|m| m.miou) },
         "traversability_variance": {
             "traversability_mapping": variance[0],
             "semantic_traversability_mapping": variance[1],

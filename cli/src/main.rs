@@ -197,13 +197,28 @@ enum EvalCommand {
     },
     /// Point-query mIoU (S-BKI protocol) against the dataset's ground truth.
     Points {
+        /// A saved map to score by the final protocol; without it the command maps the dataset itself.
         #[arg(long)]
-        map: PathBuf,
+        map: Option<PathBuf>,
         #[command(flatten)]
         cfg: ConfigArgs,
         /// Semantic layer to score.
         #[arg(long, default_value = "semantic")]
         layer: String,
+        /// final: every point in the map of all scans; online: scan i's points
+        /// right after scan i is inserted; both: one mapping pass gives both.
+        #[arg(long, value_enum, default_value = "final")]
+        protocol: eval::Protocol,
+        /// Score only points within this distance (m) of their own scan's origin.
+        #[arg(long, value_name = "METRES")]
+        max_range: Option<f64>,
+        /// Also report the mean IoU over the classes with at least N ground-truth points.
+        #[arg(long, value_name = "N")]
+        min_points: Option<u64>,
+        /// Read the ground truth by this evaluation map of the label set
+        /// (`default`: its learning map; `original`: the original evaluation's, lane-marking unlabelled).
+        #[arg(long, value_name = "NAME")]
+        label_set: Option<String>,
     },
     /// Traversability IoU of single-frame segmentation vs map layers: image
     /// reprojection on the synthetic world, point queries on LiDAR datasets.
@@ -218,6 +233,39 @@ enum EvalCommand {
     },
 }
 
+/// The human-readable form of a point evaluation.
+fn points_table(e: &eval::PointEvaluation) -> String {
+    let line = |name: &str, s: &eval::Scores| {
+        let extra =
+            s.miou_min_points.map(|m| format!("  (classes with ≥ {} points: {m:.2})", e.min_points.unwrap_or(0)));
+        format!("{name:<7} mIoU {:6.2}  accuracy {:6.2}{}\n", s.miou, s.accuracy, extra.unwrap_or_default())
+    };
+    let range = e.max_range.map(|r| format!(" within {r} m of their scan's origin")).unwrap_or_default();
+    let mut t = format!("{} points{range}, {} classes present\n", e.points, e.classes_present);
+    t.push_str(&line("input", &e.input));
+    if let Some(f) = &e.final_map {
+        t.push_str(&line("final", f));
+    }
+    if let Some(o) = &e.online {
+        t.push_str(&line("online", &o.pooled));
+        t.push_str(&format!("online mean of {} per-scan mIoUs {:.2}\n", o.scans, o.mean_scan_miou));
+    }
+    t.push_str("class                 points   input   final  online\n");
+    let cell = |v: Option<f64>| v.map(|v| format!("{v:6.2}")).unwrap_or_else(|| format!("{:>6}", "-"));
+    for c in &e.per_class {
+        t.push_str(&format!(
+            "{:>3} {:<14} {:>10}  {:6.2}  {}  {}\n",
+            c.class,
+            c.name,
+            c.gt_points,
+            c.input_iou,
+            cell(c.final_iou),
+            cell(c.online_iou)
+        ));
+    }
+    t
+}
+
 fn load_config(a: &ConfigArgs) -> Result<config::RawConfig> {
     let mut c = config::load(a.method.as_deref(), a.dataset.as_deref(), &a.sets)?;
     if let Some(exe) = a.original {
@@ -226,7 +274,18 @@ fn load_config(a: &ConfigArgs) -> Result<config::RawConfig> {
     for w in mlmap::setup::warnings(&c) {
         eprintln!("warning: {w}");
     }
+    for o in &c.overrides {
+        eprintln!("note: {o}");
+    }
     Ok(c)
+}
+
+/// What a mapping command runs with: each parameter, its value and its source.
+fn print_parameters(c: &config::RawConfig) {
+    eprintln!("parameters (unset ones take the original's code defaults):");
+    for line in c.describe() {
+        eprintln!("  {line}");
+    }
 }
 
 /// `A..B` (half-open, as a Rust range) or `A..` (to the end).
@@ -286,6 +345,7 @@ fn run(cli: &Cli) -> Result<()> {
         }
         Command::Run { cfg, out, resume, start, scans } => {
             let c = load_config(cfg)?;
+            print_parameters(&c);
             let source = dataset::open(&c)?;
             let mut map = match resume {
                 Some(saved) => setup::resume_map(&c, saved)?,
@@ -326,6 +386,7 @@ fn run(cli: &Cli) -> Result<()> {
             v["seconds"] = json!(seconds);
             v["dataset"] = json!(source.describe());
             v["config"] = c.to_json();
+            v["parameters"] = c.provenance();
             atomic::write_bytes_atomic(
                 &staged.path().join("summary.json"),
                 serde_json::to_string_pretty(&v)?.as_bytes(),
@@ -355,26 +416,37 @@ fn run(cli: &Cli) -> Result<()> {
                 values.iter().map(|(n, v)| format!("{n}: {}\n", serde_json::to_string(v).expect("json"))).collect()
             });
         }
-        Command::Eval { what: EvalCommand::Points { map, cfg, layer } } => {
-            let c = load_config(cfg)?;
-            let m = setup::load_map(map)?;
-            let source = dataset::open(&c)?;
-            let names = m.layer(layer).map(|(l, _)| l.class_names()).unwrap_or_default();
-            let e = eval::eval_points(&m, layer, source.as_ref(), &names)?;
-            let v = serde_json::to_value(&e)?;
-            print(cli.json, &v, || {
-                let mut t = format!(
-                    "{} points, {} classes present\ninput mIoU {:.2}  map mIoU {:.2}  (accuracy {:.2} / {:.2})\n",
-                    e.points, e.classes_present, e.input_miou, e.map_miou, e.input_accuracy, e.map_accuracy
-                );
-                for c in &e.per_class {
-                    t.push_str(&format!(
-                        "{:>3} {:<14} {:>8}  {:6.2}  {:6.2}\n",
-                        c.class, c.name, c.gt_points, c.input_iou, c.map_iou
-                    ));
+        Command::Eval { what: EvalCommand::Points { map, cfg, layer, protocol, max_range, min_points, label_set } } => {
+            let mut c = load_config(cfg)?;
+            if let Some(name) = label_set {
+                c.set(&format!("evaluation_map={name}"))?;
+            }
+            if let Some(r) = max_range {
+                if !(r.is_finite() && *r > 0.0) {
+                    bail!("--max-range {r}: give a positive distance in metres");
                 }
-                t
-            });
+            }
+            let opts = eval::PointOptions { max_range: *max_range, min_points: *min_points };
+            let source = dataset::open(&c)?;
+            let e = match (map, protocol) {
+                (Some(path), eval::Protocol::Final) => {
+                    let m = setup::load_map(path)?;
+                    let names = m.layer(layer).map(|(l, _)| l.class_names()).unwrap_or_default();
+                    eval::eval_points(&m, layer, source.as_ref(), &names, &opts)?
+                }
+                (Some(_), _) => {
+                    bail!("the online protocol maps the dataset itself, scan by scan: drop --map")
+                }
+                (None, _) => {
+                    let mut m = setup::new_map(&c)?;
+                    let bar = progress::bar(source.len() as u64 * protocol.passes(), "mapping and scoring");
+                    let e = eval::map_and_eval_source(&mut m, layer, source.as_ref(), &opts, *protocol, || bar.inc(1))?;
+                    bar.finish_and_clear();
+                    e
+                }
+            };
+            let v = serde_json::to_value(&e)?;
+            print(cli.json, &v, || points_table(&e));
         }
         Command::Eval { what: EvalCommand::Traversability { map, cfg, layers } } => {
             let c = load_config(cfg)?;
@@ -415,6 +487,7 @@ fn run(cli: &Cli) -> Result<()> {
         }
         Command::Bench { cfg } => {
             let c = load_config(cfg)?;
+            print_parameters(&c);
             let source = dataset::open(&c)?;
             let mut map = setup::new_map(&c)?;
             let bar = progress::bar(source.len() as u64, "bench");
@@ -423,6 +496,7 @@ fn run(cli: &Cli) -> Result<()> {
             let file = bench::time_map_file(&map, &std::env::temp_dir())?;
             let mut v = serde_json::to_value(&r)?;
             v["map_file"] = serde_json::to_value(&file)?;
+            v["parameters"] = c.provenance();
             print(cli.json, &v, || {
                 let stages: Vec<String> =
                     r.stages_ms.iter().map(|s| format!("{} {:.2}", s.name, s.ms.median)).collect();
@@ -457,18 +531,33 @@ fn run(cli: &Cli) -> Result<()> {
             let mut v = serde_json::to_value(&s)?;
             v["params"] = serde_json::to_value(m.params())?;
             v["file_bytes"] = json!(std::fs::metadata(map).map(|x| x.len()).unwrap_or(0));
+            let stats = summary::layer_statistics(&m);
+            v["statistics"] = serde_json::to_value(&stats)?;
             print(cli.json, &v, || {
                 let p = m.params();
-                format!(
-                    "{}resolution {} m, block_depth {}, sf2 {}, ell {}, compat {:?}\nlayers: {}\n",
+                let mut t = format!(
+                    "{}resolution {} m, block_depth {}, sf2 {}, ell {}, compat {:?}\n",
                     s.table(),
                     p.geometry.resolution(),
                     p.geometry.block_depth(),
                     p.kernel.sf2,
                     p.kernel.ell,
                     p.compat(),
-                    m.layer_names().join(", ")
-                )
+                );
+                t.push_str("layer                    kind             blocks      MB  states\n");
+                for l in &s.layers {
+                    let states: Vec<String> = l.states.iter().map(|(k, n)| format!("{k} {n}")).collect();
+                    t.push_str(&format!(
+                        "{:<24} {:<14} {:>8} {:>7.1}  {}\n",
+                        l.name,
+                        l.kind,
+                        l.blocks,
+                        l.memory_bytes as f64 / 1e6,
+                        states.join(", ")
+                    ));
+                }
+                t.push_str(&summary::statistics_table(&stats));
+                t
             });
         }
     }

@@ -2,6 +2,7 @@
 //! by image reprojection or by point query, and voxel IoU against a
 //! ground-truth grid.
 mod binary;
+mod confusion;
 mod dataset_table;
 mod occupancy;
 mod points;
@@ -13,6 +14,9 @@ pub use dataset_table::{traversability_table, voxel_table};
 pub use occupancy::{
     eval_occupancy, eval_occupancy_map, eval_occupancy_octree, run_occupancy_cli, ClassMetrics, OccupancyEvaluation,
 };
-pub use points::{eval_points, eval_points_with, ClassScore, Confusion, PointEvaluation};
+pub use points::{
+    eval_points, eval_points_with, map_and_eval_points, map_and_eval_source, ClassScore, Confusion, OnlineScores,
+    PointEvaluation, PointOptions, Protocol, Scores,
+};
 pub use reprojection::{eval_reprojection, eval_traversability_points, TraversabilityTable};
 pub use voxel::{cell_truth, eval_voxels, last_network_call, mean_variance, CellTruth, VoxelEvaluation};
