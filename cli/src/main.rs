@@ -233,39 +233,6 @@ enum EvalCommand {
     },
 }
 
-/// The human-readable form of a point evaluation.
-fn points_table(e: &eval::PointEvaluation) -> String {
-    let line = |name: &str, s: &eval::Scores| {
-        let extra =
-            s.miou_min_points.map(|m| format!("  (classes with ≥ {} points: {m:.2})", e.min_points.unwrap_or(0)));
-        format!("{name:<7} mIoU {:6.2}  accuracy {:6.2}{}\n", s.miou, s.accuracy, extra.unwrap_or_default())
-    };
-    let range = e.max_range.map(|r| format!(" within {r} m of their scan's origin")).unwrap_or_default();
-    let mut t = format!("{} points{range}, {} classes present\n", e.points, e.classes_present);
-    t.push_str(&line("input", &e.input));
-    if let Some(f) = &e.final_map {
-        t.push_str(&line("final", f));
-    }
-    if let Some(o) = &e.online {
-        t.push_str(&line("online", &o.pooled));
-        t.push_str(&format!("online mean of {} per-scan mIoUs {:.2}\n", o.scans, o.mean_scan_miou));
-    }
-    t.push_str("class                 points   input   final  online\n");
-    let cell = |v: Option<f64>| v.map(|v| format!("{v:6.2}")).unwrap_or_else(|| format!("{:>6}", "-"));
-    for c in &e.per_class {
-        t.push_str(&format!(
-            "{:>3} {:<14} {:>10}  {:6.2}  {}  {}\n",
-            c.class,
-            c.name,
-            c.gt_points,
-            c.input_iou,
-            cell(c.final_iou),
-            cell(c.online_iou)
-        ));
-    }
-    t
-}
-
 fn load_config(a: &ConfigArgs) -> Result<config::RawConfig> {
     let mut c = config::load(a.method.as_deref(), a.dataset.as_deref(), &a.sets)?;
     if let Some(exe) = a.original {
@@ -446,7 +413,7 @@ fn run(cli: &Cli) -> Result<()> {
                 }
             };
             let v = serde_json::to_value(&e)?;
-            print(cli.json, &v, || points_table(&e));
+            print(cli.json, &v, || e.table());
         }
         Command::Eval { what: EvalCommand::Traversability { map, cfg, layers } } => {
             let c = load_config(cfg)?;
