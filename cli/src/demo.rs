@@ -33,6 +33,7 @@ use crate::eval::{self, CellTruth};
 use crate::progress;
 use mlmap::config::RawConfig;
 use mlmap::{dataset, setup};
+use mlmap_io::figure::{figure, Legend};
 use mlmap_io::render::{self, TopDown};
 
 /// The embedded default: the paper's multilayer method on the synthetic world.
@@ -90,46 +91,48 @@ fn friction_error(map: &Map, truth: &HashMap<CellIndex, CellTruth>) -> Value {
 fn write_images(out: &Path, map: &Map, samples: &[([f32; 3], SurfaceTruth)], view: &TopDown) -> Result<Vec<String>> {
     let set = mlmap_sim::label_set();
     let class_colour = |c: u32| set.color(c).unwrap_or([255, 255, 255]);
+    let classes = Legend::Classes(set.classes.iter().skip(1).map(|c| (c.name.clone(), c.color)).collect());
+    let scale =
+        |title: &str, hi: f64, colour: fn(f64) -> [u8; 3]| Legend::Scale { title: title.into(), lo: 0.0, hi, colour };
+    let traversable = scale("P(traversable)", 1.0, render::red_green);
+    // Variance on the paper's [0, 0.25] jet scale.
+    let variance = scale("variance", 0.25, render::jet);
+    let friction = scale("friction", 1.0, render::jet);
     let mut written = Vec::new();
-    let mut save = |name: &str, img: Option<image::RgbImage>| -> Result<()> {
+    let mut save = |name: &str, img: Option<image::RgbImage>, legend: &Legend| -> Result<()> {
         if let Some(img) = img {
-            render::save(&img, &out.join(name))?;
+            render::save(&figure(&img, view.res, legend), &out.join(name))?;
             written.push(name.to_string());
         }
         Ok(())
     };
-    save(
-        "semantic.png",
-        view.layer(map, "semantic", |v| (v.state == CellState::Occupied).then(|| class_colour(v.class.unwrap_or(0)))),
-    )?;
+    let occupied_class =
+        |v: &mlmap_core::CellValue| (v.state == CellState::Occupied).then(|| class_colour(v.class.unwrap_or(0)));
+    save("semantic.png", view.layer(map, "semantic", occupied_class), &classes)?;
     for layer in TRAVERSABILITY_LAYERS {
-        save(&format!("{layer}.png"), view.layer(map, layer, |v| v.p.map(|p| render::red_green(p as f64))))?;
-        // Variance on the paper's [0, 0.25] jet scale.
         save(
-            &format!("{layer}_variance.png"),
-            view.layer(map, layer, |v| v.variance.map(|x| render::jet(x as f64 / 0.25))),
+            &format!("{layer}.png"),
+            view.layer(map, layer, |v| v.p.map(|p| render::red_green(p as f64))),
+            &traversable,
         )?;
+        let img = view.layer(map, layer, |v| v.variance.map(|x| render::jet(x as f64 / 0.25)));
+        save(&format!("{layer}_variance.png"), img, &variance)?;
     }
-    save("semantic_variance.png", view.layer(map, "semantic", |v| v.variance.map(|x| render::jet(x as f64 / 0.25))))?;
-    save("friction.png", view.layer(map, "friction", |v| v.p.map(|f| render::jet(f as f64))))?;
+    let img = view.layer(map, "semantic", |v| v.variance.map(|x| render::jet(x as f64 / 0.25)));
+    save("semantic_variance.png", img, &variance)?;
+    save("friction.png", view.layer(map, "friction", |v| v.p.map(|f| render::jet(f as f64))), &friction)?;
     let pos = |p: &[f32; 3]| [p[0] as f64, p[1] as f64, p[2] as f64];
-    save("truth_semantic.png", Some(view.draw(samples.iter().map(|(p, t)| (pos(p), class_colour(t.class))))))?;
-    save(
-        "truth_traversability.png",
-        Some(
-            view.draw(samples.iter().map(|(p, t)| (pos(p), render::red_green(if t.traversable { 1.0 } else { 0.0 })))),
-        ),
-    )?;
+    let img = view.draw(samples.iter().map(|(p, t)| (pos(p), class_colour(t.class))));
+    save("truth_semantic.png", Some(img), &classes)?;
+    let truth = |t: bool| render::red_green(if t { 1.0 } else { 0.0 });
+    let img = view.draw(samples.iter().map(|(p, t)| (pos(p), truth(t.traversable))));
+    let two = Legend::Classes(vec![("traversable".into(), truth(true)), ("untraversable".into(), truth(false))]);
+    save("truth_traversability.png", Some(img), &two)?;
+    let known = samples.iter().filter(|(_, t)| t.friction.is_finite());
     save(
         "truth_friction.png",
-        Some(
-            view.draw(
-                samples
-                    .iter()
-                    .filter(|(_, t)| t.friction.is_finite())
-                    .map(|(p, t)| (pos(p), render::jet(t.friction as f64))),
-            ),
-        ),
+        Some(view.draw(known.map(|(p, t)| (pos(p), render::jet(t.friction as f64))))),
+        &friction,
     )?;
     Ok(written)
 }

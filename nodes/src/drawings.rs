@@ -48,7 +48,7 @@ pub struct PlannedTopic {
 /// A class palette for a layer of classes no label set describes: jet over the classes.
 fn fallback_palette(classes: usize) -> Palette {
     let colors = (0..classes).map(|k| jet(k as f64 / (classes.max(2) - 1) as f64)).collect();
-    Palette { name: "jet".into(), colors }
+    Palette { name: "jet".into(), colors, names: Vec::new() }
 }
 
 /// The marker topics of every layer of `map`.

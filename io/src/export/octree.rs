@@ -165,7 +165,7 @@ pub(crate) fn colour_fn<'a>(
     })
 }
 
-fn range(values: impl Iterator<Item = f32>) -> (f64, f64) {
+pub(crate) fn range(values: impl Iterator<Item = f32>) -> (f64, f64) {
     values
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v as f64), hi.max(v as f64)))

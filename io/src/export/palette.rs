@@ -15,11 +15,17 @@ const OTHER: [u8; 3] = [255, 255, 255];
 pub struct Palette {
     pub name: String,
     pub colors: Vec<[u8; 3]>,
+    /// Class names where the label set gives them (for legends).
+    pub names: Vec<String>,
 }
 
 impl Palette {
     pub fn from_label_set(set: &LabelSet) -> Self {
-        Palette { name: set.name.clone(), colors: set.classes.iter().map(|c| c.color).collect() }
+        Palette {
+            name: set.name.clone(),
+            colors: set.classes.iter().map(|c| c.color).collect(),
+            names: set.classes.iter().map(|c| c.name.clone()).collect(),
+        }
     }
 
     pub fn color(&self, class: u32) -> [u8; 3] {

@@ -1,5 +1,6 @@
 //! Top-down PNG of one layer, drawn with [`crate::render::TopDown`] at the
-//! map's resolution (one pixel per cell column, the highest drawn cell wins).
+//! map's resolution (one pixel per cell column, the highest drawn cell wins),
+//! enlarged with a legend and a scale bar ([`crate::figure`]).
 //!
 //! `--field occupancy`: occupied cells coloured by height (jet, lowest blue);
 //! `class`: occupied cells in the palette's class colour; `mean` / `variance`:
@@ -10,10 +11,11 @@ use std::path::Path;
 use anyhow::{bail, Result};
 use mlmap_core::{CellState, Layer, LayerGrid, Map};
 
-use super::octree::colour_fn;
+use super::octree::{colour_fn, range};
 use super::palette::Palette;
 use super::{known_cells, Field};
-use crate::render::{jet, save, TopDown};
+use crate::figure::{figure, Legend};
+use crate::render::{jet, red_green, save, TopDown};
 
 /// Renders and saves the image; returns the number of cells drawn.
 pub fn render_png(
@@ -56,6 +58,51 @@ pub fn render_png(
         let colour = colour_fn(layer, field, &cells, palette)?;
         view.draw(centres.iter().zip(&drawn).filter_map(|(p, (_, v))| colour(v).map(|c| (*p, c))))
     };
-    save(&img, out)?;
+    let values: Vec<_> = drawn.iter().map(|(_, v)| v.clone()).collect();
+    save(&figure(&img, res, &legend(layer, field, &values, palette, [min[2], max[2]])), out)?;
     Ok(drawn.len())
+}
+
+/// What the colours of [`colour_fn`] (or the height colouring) mean.
+fn legend(
+    layer: &dyn Layer,
+    field: Field,
+    drawn: &[mlmap_core::CellValue],
+    palette: Option<&Palette>,
+    heights: [f64; 2],
+) -> Legend {
+    let kind = layer.cell_kind();
+    let scale = |title: &str, (lo, hi): (f64, f64), colour: fn(f64) -> [u8; 3]| Legend::Scale {
+        title: title.to_string(),
+        lo,
+        hi,
+        colour,
+    };
+    match field {
+        Field::Occupancy => scale("height (m)", (heights[0], heights[1]), jet),
+        Field::Class => {
+            let mut classes: Vec<u32> = drawn.iter().filter_map(|v| v.class).collect();
+            classes.sort_unstable();
+            classes.dedup();
+            let names = layer.class_names();
+            let name = |c: u32| {
+                palette
+                    .and_then(|p| p.names.get(c as usize))
+                    .or(names.get(c as usize))
+                    .cloned()
+                    .unwrap_or_else(|| format!("class {c}"))
+            };
+            let colour = |c: u32| palette.map(|p| p.color(c)).unwrap_or([255, 255, 255]);
+            Legend::Classes(classes.into_iter().map(|c| (name(c), colour(c))).collect())
+        }
+        Field::Mean if matches!(kind, mlmap_core::CellKind::Probability { .. }) => {
+            scale(&format!("P({})", layer.name()), (0.0, 1.0), red_green)
+        }
+        Field::Mean if kind.has_occupancy() => scale("P(occupied)", (0.0, 1.0), jet),
+        Field::Mean => scale(&format!("{} mean", layer.name()), range(drawn.iter().filter_map(|v| v.p)), jet),
+        Field::Variance => {
+            let (_, hi) = range(drawn.iter().filter_map(|v| v.variance));
+            scale("variance", (0.0, hi), jet)
+        }
+    }
 }
