@@ -14,6 +14,10 @@ pub struct Timing {
     pub median: f64,
     pub min: f64,
     pub max: f64,
+    /// Per-scan times only: the median of each tenth of the run, in order
+    /// (fewer than 10 for runs of fewer than 10 scans).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub deciles: Vec<f64>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -27,6 +31,8 @@ pub struct BenchResult {
     pub stages_ms: Vec<Stage>,
     pub peak_rss_mb: f64,
     pub blocks: usize,
+    /// Blocks of the map (all layers) after each tenth of the run.
+    pub blocks_by_decile: Vec<usize>,
     pub cells: usize,
     pub bytes_per_cell: f64,
 }
@@ -98,7 +104,25 @@ pub fn timing(ms: &[f64]) -> Timing {
     v.sort_by(f64::total_cmp);
     let n = v.len();
     let median = if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 };
-    Timing { mean: v.iter().sum::<f64>() / n as f64, median, min: v[0], max: v[n - 1] }
+    Timing { mean: v.iter().sum::<f64>() / n as f64, median, min: v[0], max: v[n - 1], deciles: Vec::new() }
+}
+
+/// The scan ranges of the tenths of a run of `n` scans (empty ones left out).
+fn tenths(n: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
+    (0..10).map(move |d| d * n / 10..(d + 1) * n / 10).filter(|r| !r.is_empty())
+}
+
+/// [`timing`] with the median of each tenth of `ms`.
+pub fn timing_with_deciles(ms: &[f64]) -> Timing {
+    Timing { deciles: tenths(ms.len()).map(|r| timing(&ms[r]).median).collect(), ..timing(ms) }
+}
+
+/// Blocks of all layers together (a block any layer holds counts once).
+fn union_blocks(map: &Map) -> usize {
+    let mut keys: Vec<_> = map.layers().flat_map(|(_, g)| g.iter().map(|(k, _)| k)).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    keys.len()
 }
 
 /// Maps every scan, reading each just before its insertion (one scan in memory at a time).
@@ -111,6 +135,8 @@ pub fn bench(map: &mut Map, source: &dyn ScanSource, on_scan: impl Fn(usize)) ->
         Some((_, v)) => v.push(ms),
         None => stages.push((name, vec![ms])),
     };
+    let ends: Vec<usize> = tenths(source.len()).map(|r| r.end).collect();
+    let mut blocks_by_decile = Vec::with_capacity(ends.len());
     for i in 0..source.len() {
         let scan = source.scan(i)?;
         let t = Instant::now();
@@ -127,6 +153,9 @@ pub fn bench(map: &mut Map, source: &dyn ScanSource, on_scan: impl Fn(usize)) ->
             record(format!("fold {}", fold.layers.join("+")), fold.ms);
         }
         drop(scan);
+        if ends.contains(&(i + 1)) {
+            blocks_by_decile.push(union_blocks(map));
+        }
         on_scan(i);
     }
     let s = map.summary();
@@ -134,10 +163,11 @@ pub fn bench(map: &mut Map, source: &dyn ScanSource, on_scan: impl Fn(usize)) ->
         scans: source.len(),
         threads: rayon::current_num_threads(),
         layers: map.layer_names(),
-        per_scan_ms: timing(&ms),
+        per_scan_ms: timing_with_deciles(&ms),
         stages_ms: stages.into_iter().map(|(name, v)| Stage { name, ms: timing(&v) }).collect(),
         peak_rss_mb: peak_rss_mb(),
         blocks: s.blocks,
+        blocks_by_decile,
         cells: s.cells,
         bytes_per_cell: s.bytes_per_cell,
     })
@@ -152,5 +182,15 @@ mod tests {
         let t = super::timing(&[4.0, 1.0, 2.0, 3.0]);
         assert_eq!((t.mean, t.min, t.max), (2.5, 1.0, 4.0));
         assert_eq!(super::timing(&[]).max, 0.0);
+    }
+
+    #[test]
+    fn deciles_are_the_medians_of_each_tenth() {
+        let ms: Vec<f64> = (0..20).map(f64::from).collect();
+        // Tenths of 20 scans: [0, 1], [2, 3], ...: medians 0.5, 2.5, ...
+        let d = super::timing_with_deciles(&ms).deciles;
+        assert_eq!(d, (0..10).map(|k| 2.0 * k as f64 + 0.5).collect::<Vec<_>>());
+        assert_eq!(super::timing_with_deciles(&ms[..3]).deciles, vec![0.0, 1.0, 2.0], "3 scans: 3 tenths");
+        assert!(super::timing(&ms).deciles.is_empty());
     }
 }

@@ -468,8 +468,8 @@ fn run(cli: &Cli) -> Result<()> {
                 let stages: Vec<String> =
                     r.stages_ms.iter().map(|s| format!("{} {:.2}", s.name, s.ms.median)).collect();
                 format!(
-                    "{} scans, {} threads, layers {:?}\nper scan: median {:.2} ms  min {:.2}  max {:.2}\nstage medians (ms): {}\npeak RSS {:.1} MB, {} blocks, {} cells, {:.1} bytes/cell\nmap file {:.1} MB: save {:.0} ms ({:.2} s/GB), load {:.0} ms ({:.2} s/GB); peak RSS after save {:.1} MB\n",
-                    r.scans, r.threads, r.layers, r.per_scan_ms.median, r.per_scan_ms.min, r.per_scan_ms.max, stages.join(", "), r.peak_rss_mb, r.blocks, r.cells, r.bytes_per_cell,
+                    "{} scans, {} threads, layers {:?}\nper scan: median {:.2} ms  min {:.2}  max {:.2}\nmedian by tenth of the run (ms): {}\nblocks by tenth: {:?}\nstage medians (ms): {}\npeak RSS {:.1} MB, {} blocks, {} cells, {:.1} bytes/cell\nmap file {:.1} MB: save {:.0} ms ({:.2} s/GB), load {:.0} ms ({:.2} s/GB); peak RSS after save {:.1} MB\n",
+                    r.scans, r.threads, r.layers, r.per_scan_ms.median, r.per_scan_ms.min, r.per_scan_ms.max, r.per_scan_ms.deciles.iter().map(|d| format!("{d:.2}")).collect::<Vec<_>>().join(" "), r.blocks_by_decile, stages.join(", "), r.peak_rss_mb, r.blocks, r.cells, r.bytes_per_cell,
                     file.bytes as f64 / 1e6, file.save_ms, file.save_s_per_gb, file.load_ms, file.load_s_per_gb, file.peak_rss_mb_saved
                 )
             });

@@ -56,6 +56,13 @@ fn run_query_info_and_bench_print_their_json() {
     assert_eq!(b["scans"], 3);
     assert!(b["peak_rss_mb"].as_f64().unwrap() > 0.0 && b["cells"].as_u64().unwrap() > 0);
     assert_eq!(b["layers"], serde_json::json!(["semantic"]));
+    // Three scans: three tenths, the blocks growing to the map's.
+    assert_eq!(b["per_scan_ms"]["deciles"].as_array().unwrap().len(), 3);
+    let blocks: Vec<u64> = b["blocks_by_decile"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    assert!(blocks.len() == 3 && blocks.windows(2).all(|w| w[0] <= w[1]), "{blocks:?}");
+    assert_eq!(blocks[2], b["blocks"].as_u64().unwrap());
+    assert!(b["map_file"]["bytes"].as_u64().unwrap() > 0 && b["map_file"]["load_s_per_gb"].as_f64().unwrap() > 0.0);
+    assert_eq!(b["parameters"]["scan_num"]["from"], "--set");
 }
 
 #[test]
