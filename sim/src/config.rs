@@ -172,21 +172,19 @@ impl Default for RobotConfig {
 /// The smallest scene the fixed parts of the layout (road, sidewalks, building
 /// row, park with its hill) fit into.
 pub const MIN_SIZE: [f64; 2] = [40.0, 36.0];
-/// Largest scene extent accepted (m); beyond it generation would be slow.
-pub const MAX_SIZE: f64 = 1000.0;
+/// Largest scene extent accepted (m): a drive along the road of up to 10 km
+/// (the layout repeats its street furniture along x), 1 km across.
+pub const MAX_SIZE: [f64; 2] = [10_000.0, 1000.0];
 /// Largest LiDAR range and camera depth accepted (m).
 pub const MAX_SENSOR_RANGE: f64 = 200.0;
 
 impl SyntheticConfig {
     /// Checks every value; the error names the first bad field and why.
     pub fn validate(&self) -> Result<(), SyntheticError> {
-        for (axis, (&value, &min)) in self.size.iter().zip(&MIN_SIZE).enumerate() {
+        for (axis, ((&value, &min), &max)) in self.size.iter().zip(&MIN_SIZE).zip(&MAX_SIZE).enumerate() {
             let field = if axis == 0 { "synthetic.size[0]" } else { "synthetic.size[1]" };
-            if !value.is_finite() || value < min || value > MAX_SIZE {
-                return Err(SyntheticError::invalid(
-                    field,
-                    format!("must be between {min} and {MAX_SIZE} m (got {value})"),
-                ));
+            if !value.is_finite() || value < min || value > max {
+                return Err(SyntheticError::invalid(field, format!("must be between {min} and {max} m (got {value})")));
             }
         }
         at_least("synthetic.scans", self.scans, 1)?;
@@ -313,6 +311,8 @@ mod tests {
         assert_eq!(error_of(|c| c.lidar.beams = 0), "synthetic.lidar.beams: must be at least 1 (got 0)");
         assert!(error_of(|c| c.size = [-5.0, 48.0]).starts_with("synthetic.size[0]: must be between 40"));
         assert!(error_of(|c| c.size[1] = f64::NAN).starts_with("synthetic.size[1]:"));
+        assert!(error_of(|c| c.size[0] = 20_000.0).contains("between 40 and 10000 m"));
+        assert!(error_of(|c| c.size[1] = 5000.0).contains("between 36 and 1000 m"));
         assert!(error_of(|c| c.network.semantic_accuracy = 1.2)
             .starts_with("synthetic.network.semantic_accuracy: must be between 0 and 1 (got 1.2)"));
         assert!(error_of(|c| c.network.traversability_accuracy = -0.1)

@@ -222,6 +222,27 @@ fn trajectory_stays_on_clear_traversable_ground_for_many_seeds_and_sizes() {
 }
 
 #[test]
+fn a_long_drive_runs_the_length_of_the_street_on_clear_ground() {
+    let mut config = small_config();
+    config.size = [2000.0, 48.0];
+    config.scans = 2000;
+    let world = SyntheticWorld::generate(&config).expect("a 2 km world generates");
+    assert_route_is_clear(&world);
+    let x = |i: usize| world.pose(i).translation()[0];
+    assert!(
+        x(world.len() - 1) - x(0) > 1600.0,
+        "the drive covers most of the street: {} to {}",
+        x(0),
+        x(world.len() - 1)
+    );
+    let step = (1..world.len()).map(|i| (x(i) - x(i - 1)).abs()).fold(0.0f64, f64::max);
+    assert!(step < 2.0, "frames at most 2 m apart along x, got {step}");
+    // Street furniture all the way along: the last frame sees as much as the first.
+    let (first, last) = (world.lidar(0).scan.points.len(), world.lidar(world.len() - 1).scan.points.len());
+    assert!(last > first / 2 && first > 1000, "{first} points at the start, {last} at the end");
+}
+
+#[test]
 fn camera_depth_back_projects_onto_surfaces_and_agrees_with_lidar_geometry() {
     let mut config = small_config();
     config.camera.depth_noise_std = 0.0;
