@@ -19,14 +19,19 @@ fn assert_every_reader_fails(path: &Path) {
     }
 }
 
-/// A valid .bt file to break: the shared ground truth when present, else our own.
-fn valid_bt(dir: &Path) -> PathBuf {
-    if let Some(shared) = common::shared_la3dm_map("sim_structured") {
-        return shared;
-    }
+/// Valid .bt files to break: our own sample, and the shared ground truth
+/// (a large real tree) when it is present.
+fn valid_bts(dir: &Path) -> Vec<PathBuf> {
     let path = dir.join("sample.bt");
     common::sample_octree().write_bt(&path).unwrap();
-    path
+    let mut files = vec![path];
+    files.extend(common::shared_la3dm_map("sim_structured"));
+    files
+}
+
+/// Where the body of a .bt file starts (after its `data` line).
+fn body_start(bytes: &[u8]) -> usize {
+    bytes.windows(5).position(|w| w == b"data\n").expect("a .bt header ends with `data`") + 5
 }
 
 /// Deterministic noise (xorshift64), so a failure can be reproduced.
@@ -59,12 +64,14 @@ fn a_directory_is_a_read_error() {
 #[test]
 fn truncated_copies_of_a_bt_file_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let bytes = fs::read(valid_bt(dir.path())).unwrap();
-    let body = bytes.windows(5).position(|w| w == b"data\n").unwrap() + 5;
-    for length in [0, 10, body - 3, body, body + 1, body + 2, bytes.len() / 2, bytes.len() - 1] {
-        let path = dir.path().join(format!("truncated-{length}.bt"));
-        fs::write(&path, &bytes[..length]).unwrap();
-        assert_every_reader_fails(&path);
+    for (file, valid) in valid_bts(dir.path()).iter().enumerate() {
+        let bytes = fs::read(valid).unwrap();
+        let body = body_start(&bytes);
+        for length in [0, 10, body - 3, body, body + 1, body + 2, bytes.len() / 2, bytes.len() - 1] {
+            let path = dir.path().join(format!("truncated-{file}-{length}.bt"));
+            fs::write(&path, &bytes[..length]).unwrap();
+            assert_every_reader_fails(&path);
+        }
     }
 }
 
@@ -116,31 +123,32 @@ fn an_endless_chain_of_inner_nodes_is_refused() {
 #[test]
 fn a_bt_with_a_wrong_header_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let original = fs::read(valid_bt(dir.path())).unwrap();
-    let text = String::from_utf8_lossy(&original[..200]).into_owned();
-    let size_line = text.lines().find(|line| line.starts_with("size ")).unwrap().to_owned();
-    let size: usize = size_line[5..].parse().unwrap();
-    let broken_headers = [
-        ("# Octomap OcTree binary file", "# Octomap OcTree binari file"),
-        ("id OcTree", "id Nonsense"),
-        ("id OcTree", "id ColorOcTree"),
-        ("res 0.1", "res 0"),
-        ("res 0.1", "res nan"),
-        (size_line.as_str(), &format!("size {}", size + 1)),
-        (size_line.as_str(), &format!("size {}", size - 1)),
-        ("data\n", "dat\n"),
-    ];
-    for (index, (from, to)) in broken_headers.iter().enumerate() {
-        let header_end = original.windows(5).position(|w| w == b"data\n").unwrap() + 5;
+    for (file, valid) in valid_bts(dir.path()).iter().enumerate() {
+        let original = fs::read(valid).unwrap();
+        let header_end = body_start(&original);
         let header = String::from_utf8(original[..header_end].to_vec()).unwrap();
-        assert!(header.contains(from));
-        let mut bytes = header.replacen(from, to, 1).into_bytes();
-        bytes.extend_from_slice(&original[header_end..]);
-        let path = dir.path().join(format!("wrong-header-{index}.bt"));
-        fs::write(&path, bytes).unwrap();
-        let error = OcTree::read_bt(&path).unwrap_err();
-        eprintln!("{to:?}: {error}");
-        assert!(error.to_string().contains(&path.display().to_string()));
+        let size_line = header.lines().find(|line| line.starts_with("size ")).unwrap().to_owned();
+        let size: usize = size_line[5..].parse().unwrap();
+        let broken_headers = [
+            ("# Octomap OcTree binary file", "# Octomap OcTree binari file".to_string()),
+            ("id OcTree", "id Nonsense".to_string()),
+            ("id OcTree", "id ColorOcTree".to_string()),
+            ("res 0.1", "res 0".to_string()),
+            ("res 0.1", "res nan".to_string()),
+            (size_line.as_str(), format!("size {}", size + 1)),
+            (size_line.as_str(), format!("size {}", size - 1)),
+            ("data\n", "dat\n".to_string()),
+        ];
+        for (index, (from, to)) in broken_headers.iter().enumerate() {
+            assert!(header.contains(from), "{}: {from:?}", valid.display());
+            let mut bytes = header.replacen(from, to, 1).into_bytes();
+            bytes.extend_from_slice(&original[header_end..]);
+            let path = dir.path().join(format!("wrong-header-{file}-{index}.bt"));
+            fs::write(&path, bytes).unwrap();
+            let error = OcTree::read_bt(&path).unwrap_err();
+            eprintln!("{to:?}: {error}");
+            assert!(error.to_string().contains(&path.display().to_string()));
+        }
     }
 }
 
