@@ -12,8 +12,10 @@ pub fn skip(reason: &str) {
     // The harness hides a passing test's output; the test command reads this file.
     if let Some(log) = std::env::var_os("MLMAP_SKIP_LOG") {
         use std::io::Write;
+        // One write per line: tests skip in parallel, and an appended write is not split.
+        let line = format!("{}\n", reason.replace('\n', " "));
         if let Ok(mut f) = std::fs::OpenOptions::new().create(true).append(true).open(log) {
-            let _ = writeln!(f, "{}", reason.replace('\n', " "));
+            let _ = f.write_all(line.as_bytes());
         }
     }
 }
