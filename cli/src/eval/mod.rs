@@ -7,6 +7,7 @@ mod dataset_table;
 mod occupancy;
 mod points;
 mod reprojection;
+mod synthetic_truth;
 mod voxel;
 
 pub use binary::{BinaryIou, IouRow};
@@ -19,4 +20,5 @@ pub use points::{
     PointEvaluation, PointOptions, Protocol, Scores,
 };
 pub use reprojection::{eval_reprojection, eval_traversability_points, TraversabilityTable};
+pub use synthetic_truth::synthetic_truth;
 pub use voxel::{cell_truth, eval_voxels, last_network_call, mean_variance, CellTruth, VoxelEvaluation};

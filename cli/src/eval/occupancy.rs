@@ -1,7 +1,9 @@
-//! Occupancy against an OctoMap ground truth (`mlmap eval occupancy`).
+//! Occupancy against a ground truth (`mlmap eval occupancy`).
 //!
-//! The truth cells are the known voxels of the truth file at its finest
-//! resolution (see [`mlmap_io::import::TruthMap`]). For each, the evaluated map
+//! The truth cells are the known voxels of an OctoMap truth file at its finest
+//! resolution (see [`mlmap_io::import::TruthMap`]), or, for a synthetic
+//! dataset file, the world's exact truth on the evaluated map's lattice
+//! (observable cells only, [`super::synthetic_truth`]). For each, the evaluated map
 //! makes a call at the cell centre: OCCUPIED, FREE or UNKNOWN (an mlmap map:
 //! its occupancy or semantic layer's state; an OctoMap tree: `search` → none is
 //! unknown, else occupied when the occupancy exceeds the tree's
@@ -124,20 +126,47 @@ pub fn run_occupancy_cli(
     octomap: Option<&std::path::Path>,
     layer: Option<&str>,
 ) -> Result<(serde_json::Value, String)> {
-    let truth = TruthMap::read(truth_path)?;
-    let (e, source_key, source, layer_name) = match (map, octomap) {
+    // A dataset file names a synthetic world: its exact truth on the evaluated lattice.
+    let is_world = truth_path.extension().is_some_and(|e| e == "yaml" || e == "yml");
+    let truth_at = |resolution: f64| -> Result<TruthMap> {
+        if !is_world {
+            return TruthMap::read(truth_path);
+        }
+        let cfg = mlmap::config::load(None, Some(truth_path), &[])?;
+        if mlmap::dataset::format(&cfg)? != "synthetic" {
+            anyhow::bail!(
+                "--truth {}: exact truth needs `format: synthetic` (or give a .bt/.ot)",
+                truth_path.display()
+            );
+        }
+        let world = mlmap::dataset::synthetic_world(&cfg)?;
+        let bar = crate::progress::bar(world.len() as u64, "truth");
+        let truth = super::synthetic_truth::synthetic_truth(&world, resolution, || bar.inc(1));
+        bar.finish_and_clear();
+        Ok(truth)
+    };
+    let (truth, e, source_key, source, layer_name) = match (map, octomap) {
         (Some(m), None) => {
             let map = mlmap::setup::load_map(m)?;
+            let truth = truth_at(map.geometry().resolution())?;
             let (name, e) = eval_occupancy_map(&truth, &map, layer)?;
-            (e, "map", m, Some(name))
+            (truth, e, "map", m, Some(name))
         }
         (None, Some(o)) => {
             let tree = octomap_bridge::AnyTree::read(o).with_context(|| format!("cannot read {}", o.display()))?;
-            let e = match &tree {
-                octomap_bridge::AnyTree::OcTree(t) => eval_occupancy_octree(&truth, t),
-                octomap_bridge::AnyTree::ColorOcTree(t) => eval_occupancy_octree(&truth, t),
+            let (truth, e) = match &tree {
+                octomap_bridge::AnyTree::OcTree(t) => {
+                    let truth = truth_at(t.resolution())?;
+                    let e = eval_occupancy_octree(&truth, t);
+                    (truth, e)
+                }
+                octomap_bridge::AnyTree::ColorOcTree(t) => {
+                    let truth = truth_at(t.resolution())?;
+                    let e = eval_occupancy_octree(&truth, t);
+                    (truth, e)
+                }
             };
-            (e, "octomap", o, None)
+            (truth, e, "octomap", o, None)
         }
         _ => anyhow::bail!("give exactly one of --map and --octomap"),
     };
