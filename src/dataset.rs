@@ -24,6 +24,34 @@ pub fn format(cfg: &RawConfig) -> Result<String> {
         .to_string())
 }
 
+/// Dataset keys read by some formats only, and those formats.
+const FORMAT_KEYS: &[(&[&str], &[&str])] = &[
+    (&["prefix"], &["pcd"]),
+    (&["input_data_prefix", "input_label_prefix", "gt_label_prefix", "lidar_pose_file"], &["semantickitti"]),
+    (&["bag", "cloud_topic", "pose_topic", "pose_tolerance"], &["rosbag"]),
+    (&["fx", "fy", "cx", "cy"], &["kitti", "tartanair", "rgbd"]),
+    (&["depth_scaling"], &["kitti", "tartanair"]),
+    (&["semantic_img_folder", "traversability_img_folder"], &["kitti", "tartanair", "rgbd"]),
+    (&["tartanair_layout"], &["tartanair"]),
+    (&["synthetic"], &["synthetic"]),
+];
+
+/// A warning for each set key that the configured format does not read (a
+/// key of another format, left in a copied file): never silently ignored.
+pub fn keys_of_other_formats(cfg: &RawConfig) -> Vec<String> {
+    let Ok(fmt) = format(cfg) else { return Vec::new() };
+    let mut found = Vec::new();
+    for (keys, formats) in FORMAT_KEYS.iter().filter(|(_, formats)| !formats.contains(&fmt.as_str())) {
+        for k in keys.iter().filter(|k| cfg.has(k)) {
+            found.push(format!(
+                "`{k}` is read by format {} only; this dataset is `{fmt}`, so it is not used",
+                formats.join(", ")
+            ));
+        }
+    }
+    found
+}
+
 /// The configured label set: `label_set` (a built-in name or a file), else the format's own.
 pub fn label_set(cfg: &RawConfig) -> Result<Option<LabelSet>> {
     match cfg.get("label_set").and_then(|v| v.as_str()) {
@@ -483,6 +511,21 @@ mod tests {
         cfg.set("input_label_prefix=labels").unwrap();
         let err = format!("{:#}", open(&cfg).unwrap().scan(0).unwrap_err());
         assert!(err.contains("labels/000000.label"), "a named folder that is missing is an error: {err}");
+    }
+
+    #[test]
+    fn keys_of_another_format_are_warned_about() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut cfg = kitti_odometry(tmp.path());
+        assert!(keys_of_other_formats(&cfg).is_empty(), "{:?}", keys_of_other_formats(&cfg));
+        cfg.set("fx=320").unwrap();
+        cfg.set("bag=x.bag").unwrap();
+        let w = keys_of_other_formats(&cfg);
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(w
+            .iter()
+            .any(|m| m.contains("`fx`") && m.contains("kitti, tartanair, rgbd") && m.contains("`semantickitti`")));
+        assert!(crate::setup::warnings(&cfg).iter().any(|m| m.contains("`bag`")), "printed before any work");
     }
 
     #[test]

@@ -32,6 +32,7 @@ pub fn warnings(cfg: &RawConfig) -> Vec<String> {
     if let Ok(params) = map_params(cfg) {
         all.extend(params.warnings());
     }
+    all.extend(crate::dataset::keys_of_other_formats(cfg));
     all
 }
 
