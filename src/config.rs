@@ -385,7 +385,7 @@ impl RawConfig {
     }
 }
 
-/// A value on one line, as YAML writes it (long ones shortened).
+/// A value on one line, as JSON writes it (long ones shortened).
 fn show(v: &Value) -> String {
     let text = serde_json::to_string(v).unwrap_or_default();
     match text.char_indices().nth(40) {

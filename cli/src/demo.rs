@@ -288,7 +288,7 @@ pub fn run(out: &Path, sets: &[String]) -> Result<DemoOutcome> {
     let truth_samples: Vec<_> = samples.iter().map(|(p, t)| t.sample_at(*p)).collect();
     let truth = eval::cell_truth(&truth_samples, &map);
     let voxel = eval::eval_voxels(&map, &TRAVERSABILITY_LAYERS, &truth, &eval::last_network_call(&input.scans, &map))?;
-    let semantic = eval::eval_points_with(&map, "semantic", input.scans.len(), &[], &Default::default(), |i| {
+    let semantic = eval::eval_points_with(&map, "semantic", input.scans.len(), &Default::default(), |i| {
         Ok((input.scans[i].clone(), input.truth[i].clone()))
     })?;
     let variance = eval::mean_variance(&map, &TRAVERSABILITY_LAYERS)?;

@@ -397,9 +397,7 @@ fn run(cli: &Cli) -> Result<()> {
             let source = dataset::open(&c)?;
             let e = match (map, protocol) {
                 (Some(path), eval::Protocol::Final) => {
-                    let m = setup::load_map(path)?;
-                    let names = m.layer(layer).map(|(l, _)| l.class_names()).unwrap_or_default();
-                    eval::eval_points(&m, layer, source.as_ref(), &names, &opts)?
+                    eval::eval_points(&setup::load_map(path)?, layer, source.as_ref(), &opts)?
                 }
                 (Some(_), _) => {
                     bail!("the online protocol maps the dataset itself, scan by scan: drop --map")

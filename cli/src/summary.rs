@@ -83,7 +83,7 @@ pub struct LayerStatistics {
     pub kind: String,
     pub known_cells: u64,
     /// What `mean_p` averages: p(argmax class), P(occupied), P(traversable) or the field's mean.
-    pub p_is: &'static str,
+    pub p_is: String,
     pub mean_p: f64,
     pub p_range: [f32; 2],
     pub mean_variance: f64,
@@ -109,15 +109,11 @@ pub fn layer_statistics(map: &Map) -> Vec<LayerStatistics> {
                     a
                 })
                 .reduce(Accumulator::default, Accumulator::merge);
-            let kind = l.cell_kind();
-            let p_is = if kind.is_categorical() {
-                "p(most probable class)"
-            } else if kind.has_occupancy() {
-                "P(occupied)"
-            } else if l.kind() == "gaussian" {
-                "field mean"
-            } else {
-                "P(traversable)"
+            let p_is = match l.cell_kind() {
+                CellKind::Categorical { .. } => "p(most probable class)".to_string(),
+                CellKind::Occupancy => "P(occupied)".to_string(),
+                CellKind::Probability { of } => format!("P({of})"),
+                CellKind::ScalarField { field } => format!("{field} mean"),
             };
             LayerStatistics {
                 name: l.name().to_string(),

@@ -39,7 +39,7 @@ fn a_hand_made_map_gives_the_hand_counted_confusion() {
     }
     let scan = Scan { points, labels: Some(input), origin: [0.0; 3], ..Default::default() };
     let opts = PointOptions { max_range: None, min_points: Some(5) };
-    let e = eval::eval_points_with(&map, "semantic", 1, &[], &opts, |_| Ok((scan.clone(), gt.clone()))).unwrap();
+    let e = eval::eval_points_with(&map, "semantic", 1, &opts, |_| Ok((scan.clone(), gt.clone()))).unwrap();
 
     let f = e.final_map.as_ref().unwrap();
     assert_eq!(f.confusion, vec![vec![0, 0, 0, 0], vec![0, 10, 5, 0], vec![0, 0, 8, 0], vec![4, 0, 0, 0]]);
@@ -69,7 +69,7 @@ fn the_range_filter_keeps_the_points_near_their_own_scan() {
     let scan = Scan { labels: Some(vec![1; 10]), points, origin: [1.0, 0.0, 0.0], ..Default::default() };
     let gt = vec![1; 10];
     let opts = PointOptions { max_range: Some(3.0), min_points: None };
-    let e = eval::eval_points_with(&map, "semantic", 1, &[], &opts, |_| Ok((scan.clone(), gt.clone()))).unwrap();
+    let e = eval::eval_points_with(&map, "semantic", 1, &opts, |_| Ok((scan.clone(), gt.clone()))).unwrap();
     assert_eq!(e.points, 5, "x = 0 ..= 4 are within 3 m of x = 1");
 }
 
@@ -80,7 +80,7 @@ fn online_equals_reruns(cfg: &RawConfig, scans: usize) {
     let frame = |i: usize| Ok((source.scan(i)?, source.ground_truth(i)?.expect("ground truth")));
     let opts = PointOptions { max_range: Some(20.0), min_points: Some(100) };
     let mut map = mlmap::setup::new_map(cfg).unwrap();
-    let both = eval::map_and_eval_points(&mut map, "semantic", scans, &[], &opts, Protocol::Both, frame).unwrap();
+    let both = eval::map_and_eval_points(&mut map, "semantic", scans, &opts, Protocol::Both, frame).unwrap();
     let online = both.online.as_ref().unwrap();
 
     let k = online.pooled.confusion.len();
@@ -91,7 +91,7 @@ fn online_equals_reruns(cfg: &RawConfig, scans: usize) {
         for j in 0..=i {
             rerun.insert(&source.scan(j).unwrap()).unwrap();
         }
-        let e = eval::eval_points_with(&rerun, "semantic", 1, &[], &opts, |_| frame(i)).unwrap();
+        let e = eval::eval_points_with(&rerun, "semantic", 1, &opts, |_| frame(i)).unwrap();
         let rows = &e.final_map.as_ref().unwrap().confusion;
         let mut c = Confusion::new(k);
         for (g, row) in rows.iter().enumerate() {
@@ -108,7 +108,7 @@ fn online_equals_reruns(cfg: &RawConfig, scans: usize) {
     assert!(online.pooled.confusion.iter().flatten().sum::<u64>() > 0, "points were scored");
 
     // The final part of the same pass is the final protocol on the whole map.
-    let alone = eval::eval_points(&map, "semantic", source.as_ref(), &[], &opts).unwrap();
+    let alone = eval::eval_points(&map, "semantic", source.as_ref(), &opts).unwrap();
     assert_eq!(both.final_map.as_ref().unwrap().confusion, alone.final_map.as_ref().unwrap().confusion);
     assert_eq!(both.input.confusion, alone.input.confusion);
     eprintln!(

@@ -125,7 +125,7 @@ impl SemanticKitti {
         let to_map = self.check_index(i)?;
         let (points, remission) = read_velodyne(&self.velodyne_path(i))?;
         let labels = match &self.options.input_labels {
-            Some(prefix) => Some(self.class_ids(prefix, i, points.len())?),
+            Some(prefix) => Some(self.class_ids(prefix, i, points.len(), &self.options.label_set)?),
             None => None,
         };
         let mut scan = Scan::in_sensor_frame(points, to_map);
@@ -152,13 +152,13 @@ impl SemanticKitti {
         self.check_index(i)?;
         let velodyne = self.velodyne_path(i);
         let size = std::fs::metadata(&velodyne).map_err(|e| DatasetError::io(&velodyne, e))?.len();
-        let raw = read_raw_labels(&self.label_path(prefix, i), velodyne_point_count(&velodyne, size)?)?;
-        Ok(raw.into_iter().map(|id| set.map_raw(id)).collect())
+        self.class_ids(prefix, i, velodyne_point_count(&velodyne, size)?, set)
     }
 
-    fn class_ids(&self, prefix: &str, i: usize, points: usize) -> Result<Vec<u32>, DatasetError> {
+    /// The `points` raw labels of scan `i` in folder `prefix`, as classes of `set`.
+    fn class_ids(&self, prefix: &str, i: usize, points: usize, set: &LabelSet) -> Result<Vec<u32>, DatasetError> {
         let raw = read_raw_labels(&self.label_path(prefix, i), points)?;
-        Ok(raw.into_iter().map(|id| self.options.label_set.map_raw(id)).collect())
+        Ok(raw.into_iter().map(|id| set.map_raw(id)).collect())
     }
 
     fn check_index(&self, i: usize) -> Result<Transform, DatasetError> {

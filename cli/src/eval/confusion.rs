@@ -27,6 +27,11 @@ impl Confusion {
         self
     }
 
+    /// Number of classes (rows and columns).
+    pub fn classes(&self) -> usize {
+        self.k
+    }
+
     pub fn at(&self, g: usize, p: usize) -> u64 {
         self.counts[g * self.k + p]
     }

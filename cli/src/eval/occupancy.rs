@@ -119,6 +119,16 @@ pub fn eval_occupancy_octree<K: TreeKind>(truth: &TruthMap, tree: &Tree<K>) -> O
     })
 }
 
+/// The truth on `tree`'s lattice and the tree's scores against it.
+fn score_tree<K: TreeKind>(
+    tree: &Tree<K>,
+    truth_at: impl Fn(f64) -> Result<TruthMap>,
+) -> Result<(TruthMap, OccupancyEvaluation)> {
+    let truth = truth_at(tree.resolution())?;
+    let e = eval_occupancy_octree(&truth, tree);
+    Ok((truth, e))
+}
+
 /// `mlmap eval occupancy`: the JSON result and a table for people.
 pub fn run_occupancy_cli(
     truth_path: &std::path::Path,
@@ -155,16 +165,8 @@ pub fn run_occupancy_cli(
         (None, Some(o)) => {
             let tree = octomap_bridge::AnyTree::read(o).with_context(|| format!("cannot read {}", o.display()))?;
             let (truth, e) = match &tree {
-                octomap_bridge::AnyTree::OcTree(t) => {
-                    let truth = truth_at(t.resolution())?;
-                    let e = eval_occupancy_octree(&truth, t);
-                    (truth, e)
-                }
-                octomap_bridge::AnyTree::ColorOcTree(t) => {
-                    let truth = truth_at(t.resolution())?;
-                    let e = eval_occupancy_octree(&truth, t);
-                    (truth, e)
-                }
+                octomap_bridge::AnyTree::OcTree(t) => score_tree(t, truth_at)?,
+                octomap_bridge::AnyTree::ColorOcTree(t) => score_tree(t, truth_at)?,
             };
             (truth, e, "octomap", o, None)
         }

@@ -150,15 +150,10 @@ impl PointEvaluation {
     }
 }
 
-/// Scores `layer` of a map of all scans of `source` (the final protocol).
-pub fn eval_points(
-    map: &Map,
-    layer: &str,
-    source: &dyn ScanSource,
-    names: &[String],
-    opts: &PointOptions,
-) -> Result<PointEvaluation> {
-    eval_points_with(map, layer, source.len(), names, opts, |i| source_frame(source, i))
+/// Scores `layer` of a map of all scans of `source` (the final protocol);
+/// classes are named by the layer.
+pub fn eval_points(map: &Map, layer: &str, source: &dyn ScanSource, opts: &PointOptions) -> Result<PointEvaluation> {
+    eval_points_with(map, layer, source.len(), opts, |i| source_frame(source, i))
 }
 
 /// As [`eval_points`], with scans and their ground truth from `frame(i)`, `i < n`.
@@ -166,12 +161,11 @@ pub fn eval_points_with(
     map: &Map,
     layer: &str,
     n: usize,
-    names: &[String],
     opts: &PointOptions,
     frame: impl Fn(usize) -> Result<(Scan, Vec<u32>)>,
 ) -> Result<PointEvaluation> {
     let (input, mapped) = final_confusions(map, layer, n, opts, frame)?;
-    Ok(evaluation(Protocol::Final, names, opts, input, Some(mapped), None))
+    Ok(evaluation(Protocol::Final, &class_names(map, layer)?, opts, input, Some(mapped), None))
 }
 
 /// The input and map confusions of all scans' points in `map`.
@@ -199,7 +193,6 @@ pub fn map_and_eval_points(
     map: &mut Map,
     layer: &str,
     n: usize,
-    names: &[String],
     opts: &PointOptions,
     protocol: Protocol,
     frame: impl Fn(usize) -> Result<(Scan, Vec<u32>)>,
@@ -221,14 +214,16 @@ pub fn map_and_eval_points(
             online = online.merge(&co);
         }
     }
-    if !protocol.has_final() {
-        let mean_scan_miou = mean(&scan_mious);
-        let online = (online, mean_scan_miou, scan_mious.len());
-        return Ok(evaluation(protocol, names, opts, input, None, Some(online)));
-    }
-    let (final_input, final_map) = final_confusions(map, layer, n, opts, frame)?;
-    let online = protocol.has_online().then(|| (online, mean(&scan_mious), scan_mious.len()));
-    Ok(evaluation(protocol, names, opts, final_input, Some(final_map), online))
+    // The final pass scores the same points, so its input confusion is the online pass's.
+    let final_map = if protocol.has_final() {
+        let (final_input, final_map) = final_confusions(map, layer, n, opts, frame)?;
+        input = final_input;
+        Some(final_map)
+    } else {
+        None
+    };
+    let online = protocol.has_online().then_some((online, scan_mious.as_slice()));
+    Ok(evaluation(protocol, &class_names(map, layer)?, opts, input, final_map, online))
 }
 
 fn source_frame(source: &dyn ScanSource, i: usize) -> Result<(Scan, Vec<u32>)> {
@@ -247,13 +242,12 @@ pub fn map_and_eval_source(
     protocol: Protocol,
     progress: impl Fn(),
 ) -> Result<PointEvaluation> {
-    let names = map.layer(layer).map(|(l, _)| l.class_names()).unwrap_or_default();
     let frame = |i| {
         let f = source_frame(source, i);
         progress();
         f
     };
-    map_and_eval_points(map, layer, source.len(), &names, opts, protocol, frame)
+    map_and_eval_points(map, layer, source.len(), opts, protocol, frame)
 }
 
 fn class_layer<'m>(map: &'m Map, layer: &str) -> Result<(&'m dyn Layer, &'m LayerGrid)> {
@@ -262,6 +256,10 @@ fn class_layer<'m>(map: &'m Map, layer: &str) -> Result<(&'m dyn Layer, &'m Laye
         bail!("layer `{layer}` is a {} layer; point evaluation needs a layer of classes", l.kind());
     }
     Ok((l, grid))
+}
+
+fn class_names(map: &Map, layer: &str) -> Result<Vec<String>> {
+    Ok(class_layer(map, layer)?.0.class_names())
 }
 
 /// The input and map confusions of scan `i`'s points.
@@ -329,9 +327,9 @@ fn evaluation(
     opts: &PointOptions,
     input: Confusion,
     final_map: Option<Confusion>,
-    online: Option<(Confusion, f64, usize)>,
+    online: Option<(Confusion, &[f64])>,
 ) -> PointEvaluation {
-    let k = input.rows().len();
+    let k = input.classes();
     let per_class = (1..k)
         .filter(|&c| input.gt_count(c) > 0)
         .map(|c| ClassScore {
@@ -340,7 +338,7 @@ fn evaluation(
             gt_points: input.gt_count(c),
             input_iou: input.iou(c),
             final_iou: final_map.as_ref().map(|m| m.iou(c)),
-            online_iou: online.as_ref().map(|(o, _, _)| o.iou(c)),
+            online_iou: online.as_ref().map(|(o, _)| o.iou(c)),
         })
         .collect::<Vec<_>>();
     PointEvaluation {
@@ -351,10 +349,10 @@ fn evaluation(
         min_points: opts.min_points,
         input: Scores::of(&input, opts),
         final_map: final_map.as_ref().map(|m| Scores::of(m, opts)),
-        online: online.map(|(o, mean_scan_miou, scans)| OnlineScores {
+        online: online.map(|(o, scan_mious)| OnlineScores {
             pooled: Scores::of(&o, opts),
-            mean_scan_miou,
-            scans,
+            mean_scan_miou: mean(scan_mious),
+            scans: scan_mious.len(),
         }),
         per_class,
     }

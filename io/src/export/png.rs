@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use anyhow::{bail, Result};
-use mlmap_core::{CellState, Layer, LayerGrid, Map};
+use mlmap_core::{CellIndex, CellKind, CellState, CellValue, Layer, LayerGrid, Map};
 
 use super::octree::{colour_fn, range};
 use super::palette::Palette;
@@ -58,30 +58,31 @@ pub fn render_png(
         let colour = colour_fn(layer, field, &cells, palette)?;
         view.draw(centres.iter().zip(&drawn).filter_map(|(p, (_, v))| colour(v).map(|c| (*p, c))))
     };
-    let values: Vec<_> = drawn.iter().map(|(_, v)| v.clone()).collect();
-    save(&figure(&img, res, &legend(layer, field, &values, palette, [min[2], max[2]])), out)?;
+    save(&figure(&img, res, &legend(layer, field, &drawn, palette, [min[2], max[2]])), out)?;
     Ok(drawn.len())
 }
 
-/// What the colours of [`colour_fn`] (or the height colouring) mean.
+/// What the colours of [`colour_fn`] (or the height colouring) mean; the
+/// ranges are those `colour_fn` takes from the same cells.
 fn legend(
     layer: &dyn Layer,
     field: Field,
-    drawn: &[mlmap_core::CellValue],
+    drawn: &[&(CellIndex, CellValue)],
     palette: Option<&Palette>,
     heights: [f64; 2],
 ) -> Legend {
     let kind = layer.cell_kind();
+    let values = || drawn.iter().map(|(_, v)| v);
     let scale = |title: &str, (lo, hi): (f64, f64), colour: fn(f64) -> [u8; 3]| Legend::Scale {
         title: title.to_string(),
         lo,
         hi,
         colour,
     };
-    match field {
-        Field::Occupancy => scale("height (m)", (heights[0], heights[1]), jet),
-        Field::Class => {
-            let mut classes: Vec<u32> = drawn.iter().filter_map(|v| v.class).collect();
+    match (field, &kind) {
+        (Field::Occupancy, _) => scale("height (m)", (heights[0], heights[1]), jet),
+        (Field::Class, _) => {
+            let mut classes: Vec<u32> = values().filter_map(|v| v.class).collect();
             classes.sort_unstable();
             classes.dedup();
             let names = layer.class_names();
@@ -95,13 +96,11 @@ fn legend(
             let colour = |c: u32| palette.map(|p| p.color(c)).unwrap_or([255, 255, 255]);
             Legend::Classes(classes.into_iter().map(|c| (name(c), colour(c))).collect())
         }
-        Field::Mean if matches!(kind, mlmap_core::CellKind::Probability { .. }) => {
-            scale(&format!("P({})", layer.name()), (0.0, 1.0), red_green)
-        }
-        Field::Mean if kind.has_occupancy() => scale("P(occupied)", (0.0, 1.0), jet),
-        Field::Mean => scale(&format!("{} mean", layer.name()), range(drawn.iter().filter_map(|v| v.p)), jet),
-        Field::Variance => {
-            let (_, hi) = range(drawn.iter().filter_map(|v| v.variance));
+        (Field::Mean, CellKind::Probability { of }) => scale(&format!("P({of})"), (0.0, 1.0), red_green),
+        (Field::Mean, k) if k.has_occupancy() => scale("P(occupied)", (0.0, 1.0), jet),
+        (Field::Mean, _) => scale(&format!("{} mean", layer.name()), range(values().filter_map(|v| v.p)), jet),
+        (Field::Variance, _) => {
+            let (_, hi) = range(values().filter_map(|v| v.variance));
             scale("variance", (0.0, hi), jet)
         }
     }
