@@ -1,5 +1,5 @@
-# A 5 km drive along the synthetic street (the layout repeats its buildings,
-# cars, poles and trees along x), 5,000 LiDAR frames about 1 m apart: the long
+# A 4.25 km drive along a 5 km synthetic street (the layout repeats its buildings,
+# cars, poles and trees along x), 5,000 LiDAR frames 0.85 m apart: the long
 # run of `mlmap bench` (per-scan time by tenth of the run, blocks, peak RSS,
 # map-file save and load). No files are read.
 format: synthetic
