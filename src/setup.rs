@@ -19,6 +19,10 @@ pub fn map_params(cfg: &RawConfig) -> Result<MapParams> {
         free_resolution: cfg.f64_or("free_resolution", 0.5),
         max_range: cfg.f64_or("max_range", -1.0),
         compat,
+        free_space: cfg
+            .str_or("free_space", "points")
+            .parse()
+            .map_err(|e| config_error!("parameter `free_space`: {e}"))?,
     };
     prepare.validate()?;
     Ok(MapParams { geometry, kernel, prepare, seed: cfg.i64_or("seed", 0) as u64 })
@@ -186,6 +190,24 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn free_space_is_points_by_default_dense_on_request_and_never_under_la3dm() {
+        let params = |sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            map_params(&load(None, None, &sets).unwrap())
+        };
+        assert_eq!(params(&[]).unwrap().prepare.free_space, mlmap_core::FreeSpace::Points);
+        assert_eq!(params(&["free_space=dense"]).unwrap().prepare.free_space, mlmap_core::FreeSpace::Dense);
+        let e = params(&["free_space=rays"]).unwrap_err().to_string();
+        assert!(e.contains("free_space") && e.contains("points | dense"), "{e}");
+        let e = params(&["free_space=dense", "compat=la3dm"]).unwrap_err().to_string();
+        assert!(e.contains("compat: exact"), "{e}");
+        // The default is not written to map files, so their bytes stay as they were.
+        let json = serde_json::to_string(&params(&[]).unwrap()).unwrap();
+        assert!(!json.contains("free_space"), "{json}");
+        assert!(serde_json::to_string(&params(&["free_space=dense"]).unwrap()).unwrap().contains("\"dense\""));
     }
 
     #[test]

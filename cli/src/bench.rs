@@ -150,7 +150,8 @@ pub fn bench(map: &mut Map, source: &dyn ScanSource, on_scan: impl Fn(usize)) ->
             record(layer.name.clone(), layer.ms);
         }
         for fold in &report.folds {
-            record(format!("fold {}", fold.layers.join("+")), fold.ms);
+            let what = if fold.free_space { "free space" } else { "fold" };
+            record(format!("{what} {}", fold.layers.join("+")), fold.ms);
         }
         drop(scan);
         if ends.contains(&(i + 1)) {

@@ -50,9 +50,9 @@ fn a_loaded_map_continues_exactly_where_it_stopped() {
 
 #[test]
 fn maps_are_bit_identical_for_any_thread_count() {
-    for compat in ["compat=exact", "compat=la3dm"] {
-        let cfg = toy(&[compat, "scan_num=2"]);
-        assert!(mapped_with(1, &cfg) == mapped_with(3, &cfg), "{compat}: 1 vs 3 threads differ");
+    for mode in ["compat=exact", "compat=la3dm", "free_space=dense"] {
+        let cfg = toy(&[mode, "scan_num=2"]);
+        assert!(mapped_with(1, &cfg) == mapped_with(3, &cfg), "{mode}: 1 vs 3 threads differ");
     }
 }
 

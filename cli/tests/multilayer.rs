@@ -13,7 +13,13 @@ fn params(compat: Compat) -> MapParams {
     MapParams {
         geometry: Geometry::new(0.1, 3).unwrap(),
         kernel: SparseKernel::new(1.0, 0.3).unwrap(),
-        prepare: PrepareParams { ds_resolution: -1.0, free_resolution: 100.0, max_range: -1.0, compat },
+        prepare: PrepareParams {
+            ds_resolution: -1.0,
+            free_resolution: 100.0,
+            max_range: -1.0,
+            compat,
+            free_space: Default::default(),
+        },
         seed: 5,
     }
 }

@@ -42,14 +42,17 @@ pub use compat::Compat;
 pub use error::{MapError, Result};
 pub use geometry::{BlockCoord, BlockKey, CellIndex, Geometry};
 pub use grid::{BlockStats, CellStats, LayerGrid};
-pub use integrate::{integrate, Evidence, FoldRequest, FoldTarget, Folds, IntegrateReport, Plan, PlanCache, Support};
+pub use integrate::{
+    integrate, Evidence, FoldRequest, FoldTarget, Folds, FreeField, FreeSpaceTerm, IntegrateReport, Plan, PlanCache,
+    Support,
+};
 pub use kernel::{KernelForm, KernelTable, SparseKernel};
 pub use layer::{
     carries_evidence, categorical_argmax, CellKind, CellState, CellValue, Layer, LayerView, NearbyReader, Posterior,
     UpdateContext,
 };
 pub use map::{FoldReport, InsertReport, LayerReport, LayerSummary, Map, MapParams, MapSummary};
-pub use prepare::{prepare, PrepareParams, PreparedScan};
+pub use prepare::{prepare, FreeSpace, PrepareParams, PreparedScan};
 pub use scan::{Scan, TRAVERSABILITY};
 pub use transform::Transform;
 pub use voxel::PointCloud;

@@ -10,7 +10,7 @@ use crate::compat::Compat;
 use crate::error::{MapError, Result};
 use crate::geometry::{BlockKey, CellIndex, Geometry};
 use crate::grid::LayerGrid;
-use crate::integrate::{FoldRequest, FoldTarget, Folds, PlanCache};
+use crate::integrate::{FoldRequest, FoldTarget, Folds, FreeField, FreeSpaceTerm, PlanCache};
 use crate::kernel::{KernelForm, KernelTable, SparseKernel};
 use crate::layer::{categorical_argmax, CellState, CellValue, Layer, LayerView, Posterior, UpdateContext};
 use crate::prepare::{prepare, PrepareParams, PreparedScan};
@@ -99,8 +99,10 @@ pub struct LayerReport {
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct FoldReport {
     pub layers: Vec<String>,
-    /// (block, point) pairs.
+    /// (block, point) pairs; for dense free space, (region, beam) pairs.
     pub pairs: usize,
+    /// Whether this is the scan's dense free field rather than a fold of points.
+    pub free_space: bool,
     /// Wall time, planning included.
     pub ms: f64,
 }
@@ -361,6 +363,8 @@ impl Map {
         };
         let mut plans = PlanCache::default();
         let mut pending: Vec<(usize, FoldRequest)> = Vec::new();
+        let mut pending_free: Vec<(usize, FreeSpaceTerm)> = Vec::new();
+        let mut free_field: Option<FreeField> = None;
         for level in 0..self.schedule.levels {
             // Every layer of a level reads only lower levels, which are folded.
             for i in (0..self.layers.len()).filter(|&i| self.schedule.level[i] == level && skipped[i].is_none()) {
@@ -386,14 +390,19 @@ impl Map {
                 let mut folds = Folds::default();
                 layer.update(&ctx, &mut folds)?;
                 report.layers[i].ms = start.elapsed().as_secs_f64() * 1e3;
-                pending.extend(folds.into_requests().into_iter().map(|r| (i, r)));
+                let (requests, free) = folds.into_parts();
+                pending.extend(requests.into_iter().map(|r| (i, r)));
+                pending_free.extend(free.into_iter().map(|t| (i, t)));
             }
             // A layer's folds run before the first level that reads it, and as late
             // as that allows: layers that fold the same points then share a pass.
-            let (now, later): (Vec<_>, Vec<_>) =
-                pending.into_iter().partition(|(i, _)| self.schedule.due[*i] <= level + 1);
+            let due: Vec<bool> = self.schedule.due.iter().map(|&d| d <= level + 1).collect();
+            let (now, later): (Vec<_>, Vec<_>) = pending.into_iter().partition(|(i, _)| due[*i]);
             pending = later;
             self.run_folds(&now, &mut plans, &mut report);
+            let (now, later): (Vec<_>, Vec<_>) = pending_free.into_iter().partition(|(i, _)| due[*i]);
+            pending_free = later;
+            self.add_free_space(prepared, &now, &mut free_field, &mut report);
         }
         report.touched.sort_unstable();
         report.touched.dedup();
@@ -435,7 +444,7 @@ impl Map {
                 .collect();
             let done = plan.fold(&mut targets, &self.params.geometry, &self.table);
             report.touched.extend_from_slice(plan.keys());
-            let mut fold = FoldReport { layers: Vec::new(), pairs: plan.pairs(), ms: 0.0 };
+            let mut fold = FoldReport { layers: Vec::new(), pairs: plan.pairs(), free_space: false, ms: 0.0 };
             for (&k, r) in group.iter().zip(done) {
                 let layer = &mut report.layers[requests[k].0];
                 layer.pairs += r.pairs;
@@ -444,6 +453,33 @@ impl Map {
             fold.ms = start.elapsed().as_secs_f64() * 1e3;
             report.folds.push(fold);
         }
+    }
+
+    /// Adds the scan's dense free field to the layers of `terms`, computing
+    /// it the first time one asks (once per scan, shared by all layers).
+    fn add_free_space(
+        &mut self,
+        prepared: &PreparedScan,
+        terms: &[(usize, FreeSpaceTerm)],
+        field: &mut Option<FreeField>,
+        report: &mut InsertReport,
+    ) {
+        if terms.is_empty() {
+            return;
+        }
+        let start = std::time::Instant::now();
+        let field = field.get_or_insert_with(|| {
+            let returns: Vec<[f32; 3]> = prepared.in_range_hits().map(|i| prepared.hits.positions[i]).collect();
+            FreeField::new(prepared.origin, &returns, &self.params.geometry, &self.params.kernel)
+        });
+        let mut fold = FoldReport { layers: Vec::new(), pairs: field.pairs, free_space: true, ms: 0.0 };
+        for &(i, term) in terms {
+            field.add_to(&mut self.grids[i], term.channel, term.value);
+            fold.layers.push(report.layers[i].name.clone());
+        }
+        report.touched.extend_from_slice(&field.keys);
+        fold.ms = start.elapsed().as_secs_f64() * 1e3;
+        report.folds.push(fold);
     }
 
     /// Every layer's value at the cell containing `p`.

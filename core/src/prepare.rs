@@ -1,5 +1,6 @@
 //! Training-data preparation: transform, drop non-finite points, voxel
-//! downsample, apply `max_range`, sample free space along the beams.
+//! downsample, apply `max_range`, sample free space along the beams (or, for
+//! dense free space, keep each beam's free segment).
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -21,6 +22,39 @@ pub struct PrepareParams {
     /// Hits farther than this from the sensor are dropped (≤ 0: no limit).
     pub max_range: f64,
     pub compat: Compat,
+    /// How beams give free-space evidence (not written to map files when the default).
+    #[serde(default, skip_serializing_if = "FreeSpace::is_points")]
+    pub free_space: FreeSpace,
+}
+
+/// How a beam gives free-space evidence.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FreeSpace {
+    /// Samples every `free_resolution` along the beam, each a training point (the original's).
+    #[default]
+    Points,
+    /// The whole beam from the sensor to `ell` short of its return,
+    /// integrated against the kernel: `∫k / free_resolution`, the limit of
+    /// ever finer samples of the same density (see `integrate::FreeField`).
+    Dense,
+}
+
+impl FreeSpace {
+    pub fn is_points(&self) -> bool {
+        *self == FreeSpace::Points
+    }
+}
+
+impl std::str::FromStr for FreeSpace {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "points" => Ok(FreeSpace::Points),
+            "dense" => Ok(FreeSpace::Dense),
+            _ => Err(format!("unknown free-space mode `{s}` (points | dense)")),
+        }
+    }
 }
 
 impl PrepareParams {
@@ -33,6 +67,12 @@ impl PrepareParams {
         }
         if self.max_range.is_nan() {
             return Err(MapError::param("max_range", "is NaN"));
+        }
+        if self.free_space == FreeSpace::Dense && self.compat == Compat::La3dm {
+            return Err(MapError::param(
+                "free_space",
+                "dense free space needs `compat: exact` (la3dm reproduces the original's point samples)",
+            ));
         }
         Ok(())
     }
@@ -48,7 +88,8 @@ pub struct PreparedScan {
     pub hits: PointCloud,
     /// Per hit: within `max_range` of the origin.
     pub in_range: Vec<bool>,
-    /// Downsampled free-space samples (class 0, occupancy 0).
+    /// Downsampled free-space samples (class 0, occupancy 0); none for dense
+    /// free space, whose evidence is the beams to the in-range hits.
     pub free: Vec<[f32; 3]>,
     /// The finite raw points in the map frame, before downsampling.
     pub raw_positions: Vec<[f32; 3]>,
@@ -196,6 +237,18 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
 
     let in_range: Vec<bool> = hits.positions.par_iter().map(within).collect();
 
+    if params.free_space == FreeSpace::Dense {
+        // The beams themselves are the free evidence (`integrate::FreeField`).
+        return Ok(PreparedScan {
+            sequence,
+            origin,
+            hits,
+            in_range,
+            free: Vec::new(),
+            raw_positions: raw.positions,
+            dropped_non_finite: non_finite,
+        });
+    }
     let with_origin = params.compat == Compat::La3dm;
     // Counted before they are made: a fine free_resolution over long beams would not fit in memory.
     let expected: f64 = (0..hits.len())
@@ -239,7 +292,13 @@ mod tests {
     use super::*;
 
     fn params(compat: Compat) -> PrepareParams {
-        PrepareParams { ds_resolution: -1.0, free_resolution: 0.5, max_range: 8.0, compat }
+        PrepareParams {
+            ds_resolution: -1.0,
+            free_resolution: 0.5,
+            max_range: 8.0,
+            compat,
+            free_space: FreeSpace::Points,
+        }
     }
 
     #[test]

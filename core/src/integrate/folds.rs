@@ -69,6 +69,15 @@ pub(super) fn same_positions(a: &[[f32; 3]], b: &[[f32; 3]]) -> bool {
 #[derive(Default)]
 pub struct Folds {
     requests: Vec<FoldRequest>,
+    free_space: Vec<FreeSpaceTerm>,
+}
+
+/// Dense free space asked for by a layer: `value ×` the scan's free field
+/// ([`super::FreeField`]) added to `channel`, after the layer's point folds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FreeSpaceTerm {
+    pub channel: usize,
+    pub value: f32,
 }
 
 impl Folds {
@@ -84,8 +93,15 @@ impl Folds {
         }
     }
 
-    pub fn into_requests(self) -> Vec<FoldRequest> {
-        self.requests
+    /// Asks for the scan's dense free field (`free_space: dense`) times
+    /// `value` in `channel`: every cell gets `value·∫k` along each beam's free
+    /// segment within its reach.
+    pub fn add_free_space(&mut self, channel: usize, value: f32) {
+        self.free_space.push(FreeSpaceTerm { channel, value });
+    }
+
+    pub fn into_parts(self) -> (Vec<FoldRequest>, Vec<FreeSpaceTerm>) {
+        (self.requests, self.free_space)
     }
 }
 

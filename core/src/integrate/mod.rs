@@ -8,14 +8,19 @@
 //! A fold is asked for with [`Folds`] (`folds`), planned once per point set
 //! and scan (`plan`: the (block, point) pairs grouped by block, [`PlanCache`])
 //! and run block by block (`fold`: the per-block kernel loops); `reach` is the
-//! support geometry both use.
+//! support geometry both use. `free_field` integrates beams' free segments
+//! against the kernel for dense free space (`line_kernel`: the kernel's line integral).
 
 mod fold;
 mod folds;
+mod free_field;
+mod line_kernel;
 mod plan;
 mod reach;
 
-pub use folds::{integrate, Evidence, FoldRequest, FoldTarget, Folds};
+pub use folds::{integrate, Evidence, FoldRequest, FoldTarget, Folds, FreeSpaceTerm};
+pub use free_field::FreeField;
+pub use line_kernel::LineKernel;
 pub use plan::{Plan, PlanCache};
 pub use reach::{check_support, MAX_BLOCKS_PER_AXIS};
 

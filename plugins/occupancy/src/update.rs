@@ -1,6 +1,7 @@
-//! One scan's occupancy evidence: in-range hits occupied, free samples free.
+//! One scan's occupancy evidence: in-range hits occupied, free samples (or
+//! dense free segments) free.
 
-use mlmap_core::{Folds, Support, UpdateContext};
+use mlmap_core::{Folds, FreeSpace, Support, UpdateContext};
 
 pub fn fold(ctx: &UpdateContext, folds: &mut Folds) {
     let scan = ctx.scan;
@@ -9,4 +10,7 @@ pub fn fold(ctx: &UpdateContext, folds: &mut Folds) {
     positions.extend_from_slice(&scan.free);
     let support = Support::from(ctx.compat);
     folds.add(support, positions, |i| [(usize::from(i >= hits), 1.0)]);
+    if ctx.prepare.free_space == FreeSpace::Dense {
+        folds.add_free_space(1, (1.0 / ctx.prepare.free_resolution) as f32);
+    }
 }

@@ -1,6 +1,6 @@
 //! One scan's evidence: in-range hits with their class plus free samples as class 0.
 
-use mlmap_core::{Folds, PreparedScan, Support, UpdateContext};
+use mlmap_core::{Folds, FreeSpace, PreparedScan, Support, UpdateContext};
 
 /// Training set of the semantic layer: `(positions, classes)`.
 pub fn training_set(scan: &PreparedScan) -> (Vec<[f32; 3]>, Vec<u32>) {
@@ -29,4 +29,7 @@ pub fn fold(ctx: &UpdateContext, folds: &mut Folds, num_class: usize) {
             [(0, 0.0)]
         }
     });
+    if ctx.prepare.free_space == FreeSpace::Dense {
+        folds.add_free_space(0, (1.0 / ctx.prepare.free_resolution) as f32);
+    }
 }
