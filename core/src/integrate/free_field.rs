@@ -14,6 +14,7 @@
 
 use rayon::prelude::*;
 
+use super::free_stencil::{add_by_stencil, Stencil};
 use super::line_kernel::LineKernel;
 use crate::geometry::{floor_i64, BlockCoord, BlockKey, Geometry};
 use crate::grid::LayerGrid;
@@ -46,19 +47,19 @@ fn pair_of(word: PairWord) -> (BlockKey, u32) {
 
 /// A beam from the scan's origin: direction and length.
 #[derive(Clone, Copy)]
-struct Beam {
-    u: [f64; 3],
-    len: f64,
+pub(super) struct Beam {
+    pub(super) u: [f64; 3],
+    pub(super) len: f64,
 }
 
 /// The lattice of regions: cubes of `edge` cells, region `r` spanning cells
 /// `r·edge + offset .. (r + 1)·edge + offset` per axis, `blocks` blocks per axis.
 #[derive(Clone, Copy)]
-struct Regions {
-    edge: i32,
+pub(super) struct Regions {
+    pub(super) edge: i32,
     offset: i32,
     blocks: i32,
-    res: f64,
+    pub(super) res: f64,
     ell: f64,
 }
 
@@ -66,13 +67,13 @@ struct Regions {
 const REGION_EDGE: i32 = 16;
 
 impl Regions {
-    fn new(geometry: &Geometry, ell: f64) -> Regions {
+    pub(super) fn new(geometry: &Geometry, ell: f64) -> Regions {
         let n = geometry.cells_per_axis();
         let blocks = (REGION_EDGE / n).max(1);
         Regions { edge: n * blocks, offset: -n / 2, blocks, res: geometry.resolution(), ell }
     }
 
-    fn first_cell(&self, r: i32) -> i32 {
+    pub(super) fn first_cell(&self, r: i32) -> i32 {
         r * self.edge + self.offset
     }
 
@@ -120,14 +121,21 @@ impl FreeField {
             .chain([pairs.len()])
             .collect();
         let line = LineKernel::new(kernel);
+        let stencil = Stencil::new(kernel, geometry.resolution());
         let edge = regions.edge as usize;
         let mut blocks: Vec<(BlockKey, Vec<f32>)> = starts
             .par_windows(2)
             .flat_map_iter(|w| {
                 let region = pair_of(pairs[w[0]]).0.coord();
                 let mut values = vec![0f32; edge * edge * edge];
-                for &word in &pairs[w[0]..w[1]] {
-                    add_beam(&mut values, region, o, &beams[pair_of(word).1 as usize], &regions, &line);
+                let run = &pairs[w[0]..w[1]];
+                let beams_of_run = run.iter().map(|&word| &beams[pair_of(word).1 as usize]);
+                if stencil.pays_off(run.len(), edge) {
+                    add_by_stencil(&mut values, region, o, beams_of_run, &regions, &stencil);
+                } else {
+                    for beam in beams_of_run {
+                        add_beam(&mut values, region, o, beam, &regions, &line);
+                    }
                 }
                 blocks_of_region(region, &values, &regions, geometry)
             })
@@ -224,7 +232,7 @@ fn slab_interval(x0: f64, u: f64, len: f64, (lo, hi): (f64, f64)) -> Option<(f64
 /// The parameter range (in metres along the beam) of the beam inside region
 /// `r`'s grown box: outside it the beam is farther than `ell` from every cell
 /// centre of the region.
-fn clip_to_region(o: [f64; 3], beam: &Beam, r: BlockCoord, regions: &Regions) -> Option<(f64, f64)> {
+pub(super) fn clip_to_region(o: [f64; 3], beam: &Beam, r: BlockCoord, regions: &Regions) -> Option<(f64, f64)> {
     let (mut t0, mut t1) = (0.0f64, beam.len);
     for a in 0..3 {
         let (lo, hi) = slab_interval(o[a], beam.u[a], beam.len, regions.slab(r.0[a]))?;
@@ -273,7 +281,14 @@ const SLACK: f32 = 0.01;
 /// Rows run along the beam's dominant axis, so a row is mostly inside the
 /// beam's reach and is evaluated whole; the outer two axes are narrowed to
 /// the rows within `ell` of the beam.
-fn add_beam(values: &mut [f32], region: BlockCoord, o: [f64; 3], beam: &Beam, regions: &Regions, line: &LineKernel) {
+pub(super) fn add_beam(
+    values: &mut [f32],
+    region: BlockCoord,
+    o: [f64; 3],
+    beam: &Beam,
+    regions: &Regions,
+    line: &LineKernel,
+) {
     let n = regions.edge as usize;
     let res = regions.res;
     let first: [i32; 3] = std::array::from_fn(|a| regions.first_cell(region.0[a]));

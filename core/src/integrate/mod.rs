@@ -14,6 +14,7 @@
 mod fold;
 mod folds;
 mod free_field;
+mod free_stencil;
 mod line_kernel;
 mod plan;
 mod reach;
