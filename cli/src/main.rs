@@ -181,8 +181,11 @@ enum Command {
 
 #[derive(Subcommand)]
 enum EvalCommand {
-    /// Occupancy precision/recall/F1/IoU and unknown share against an OctoMap truth (.bt/.ot).
+    /// Occupancy precision/recall/F1/IoU and unknown share against an OctoMap truth (.bt/.ot)
+    /// or a synthetic world's exact truth (its dataset .yaml); with moving objects, also the
+    /// ghost cells: OCCUPIED where an object has left.
     Occupancy {
+        /// An OctoMap .bt / .ot file, or a synthetic dataset file (`format: synthetic`).
         #[arg(long)]
         truth: PathBuf,
         /// An mlmap map (its occupancy layer, else its semantic layer).

@@ -9,6 +9,7 @@ use super::boundary::ObservedImage;
 use super::classes::SurfaceTruth;
 use super::config::CameraConfig;
 use super::hash::{combine, gaussian, key, Stream};
+use super::moving::MovingObject;
 use super::network::{NetworkSimulator, Observation, Sensor};
 use super::scene::{Hit, Scene};
 use super::shading::{sky, to_rgb8, Shader};
@@ -73,8 +74,11 @@ fn pixel_ray(config: &CameraConfig, u: usize, v: usize) -> [f64; 3] {
     [x / n, y / n, 1.0 / n]
 }
 
+/// The image from `pose`, among the scene and the frame's moving objects.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn render(
     scene: &Scene,
+    movers: &[MovingObject],
     config: &CameraConfig,
     network: &NetworkSimulator<'_>,
     shader: &Shader,
@@ -90,7 +94,7 @@ pub(crate) fn render(
         .map(|i| {
             let optical = pixel_ray(config, i % w, i / w);
             let d = pose.rotate(optical);
-            let hit = scene.cast(origin, d, config.max_depth / optical[2]);
+            let hit = scene.cast_among(movers, origin, d, config.max_depth / optical[2]);
             let seen = hit.map(|hit| (hit, scene.truth_of(hit.surface, hit.point)));
             PixelRay { seen, direction: d, axial: optical[2] }
         })

@@ -22,6 +22,11 @@ pub struct SyntheticConfig {
     pub camera: CameraConfig,
     pub network: NetworkConfig,
     pub robot: RobotConfig,
+    /// Cars and pedestrians moving during the run; none by default. Left out
+    /// of the serialised form while it is the default, so configs without it
+    /// read and write as before.
+    #[serde(skip_serializing_if = "MovingConfig::is_default")]
+    pub moving: MovingConfig,
 }
 
 /// A spinning multi-beam LiDAR (Velodyne-like): beams evenly spread between
@@ -102,6 +107,39 @@ pub struct RobotConfig {
     pub step_window_m: f64,
 }
 
+/// Objects that move along seeded paths during the run (see `moving.rs`): cars
+/// on the street's one-way lane and pedestrians on the sidewalks, some crossing
+/// the street. Their returns have the class `car`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MovingConfig {
+    /// Cars driving along the street against the robot's direction of travel.
+    #[serde(deserialize_with = "car_count")]
+    pub cars: usize,
+    /// Pedestrians walking along the sidewalks; every third one, from the first, crosses the street.
+    #[serde(deserialize_with = "pedestrian_count")]
+    pub pedestrians: usize,
+    /// Mean car speed (m/s); each car keeps its own speed within ±10 % of it.
+    pub car_speed: f64,
+    /// Mean walking speed (m/s); each pedestrian within ±20 % of it.
+    pub pedestrian_speed: f64,
+    /// Time from one frame to the next (s): how far the objects move between frames.
+    pub frame_interval_s: f64,
+    /// Added to the world seed for the objects' draws only: other traffic in the same world.
+    pub seed_offset: u64,
+}
+
+impl MovingConfig {
+    /// Whether the config moves nothing.
+    pub fn is_empty(&self) -> bool {
+        self.cars == 0 && self.pedestrians == 0
+    }
+
+    fn is_default(&self) -> bool {
+        *self == MovingConfig::default()
+    }
+}
+
 impl Default for SyntheticConfig {
     fn default() -> Self {
         SyntheticConfig {
@@ -112,6 +150,20 @@ impl Default for SyntheticConfig {
             camera: CameraConfig::default(),
             network: NetworkConfig::default(),
             robot: RobotConfig::default(),
+            moving: MovingConfig::default(),
+        }
+    }
+}
+
+impl Default for MovingConfig {
+    fn default() -> Self {
+        MovingConfig {
+            cars: 0,
+            pedestrians: 0,
+            car_speed: 6.0,
+            pedestrian_speed: 1.4,
+            frame_interval_s: 1.0,
+            seed_offset: 0,
         }
     }
 }
@@ -191,7 +243,8 @@ impl SyntheticConfig {
         self.lidar.validate()?;
         self.camera.validate()?;
         self.network.validate()?;
-        self.robot.validate()
+        self.robot.validate()?;
+        self.moving.validate()
     }
 }
 
@@ -261,6 +314,39 @@ impl RobotConfig {
     }
 }
 
+impl MovingConfig {
+    fn validate(&self) -> Result<(), SyntheticError> {
+        at_most("synthetic.moving.cars", self.cars, MAX_CARS)?;
+        at_most("synthetic.moving.pedestrians", self.pedestrians, MAX_PEDESTRIANS)?;
+        positive_up_to("synthetic.moving.car_speed", self.car_speed, 40.0)?;
+        positive_up_to("synthetic.moving.pedestrian_speed", self.pedestrian_speed, 5.0)?;
+        positive_up_to("synthetic.moving.frame_interval_s", self.frame_interval_s, 10.0)
+    }
+}
+
+/// A count, read so that a negative or fractional one is an error naming its
+/// key (the serde path is lost when the section comes as a YAML value).
+fn count<'de, D: serde::Deserializer<'de>>(deserializer: D, field: &str) -> Result<usize, D::Error> {
+    let value = f64::deserialize(deserializer)?;
+    if !(value >= 0.0 && value.fract() == 0.0 && value <= u32::MAX as f64) {
+        return Err(serde::de::Error::custom(format!("{field}: must be a whole number, 0 or more (got {value})")));
+    }
+    Ok(value as usize)
+}
+
+fn car_count<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<usize, D::Error> {
+    count(deserializer, "synthetic.moving.cars")
+}
+
+fn pedestrian_count<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<usize, D::Error> {
+    count(deserializer, "synthetic.moving.pedestrians")
+}
+
+/// Most cars and pedestrians accepted; whether they fit is decided when the
+/// world is generated (a small street holds fewer).
+pub const MAX_CARS: usize = 100;
+pub const MAX_PEDESTRIANS: usize = 500;
+
 fn at_least(field: &'static str, value: usize, min: usize) -> Result<(), SyntheticError> {
     if value < min {
         return Err(SyntheticError::invalid(field, format!("must be at least {min} (got {value})")));
@@ -325,6 +411,11 @@ mod tests {
         assert!(error_of(|c| c.network.blob_scale_m = 0.0).starts_with("synthetic.network.blob_scale_m:"));
         assert!(error_of(|c| c.robot.max_slope_rad = 2.0).starts_with("synthetic.robot.max_slope_rad:"));
         assert!(error_of(|c| c.robot.max_step_m = -1.0).starts_with("synthetic.robot.max_step_m:"));
+        assert!(error_of(|c| c.moving.cars = 1000).starts_with("synthetic.moving.cars: must be at most 100"));
+        assert!(error_of(|c| c.moving.pedestrians = 10_000).starts_with("synthetic.moving.pedestrians:"));
+        assert!(error_of(|c| c.moving.car_speed = f64::NAN).starts_with("synthetic.moving.car_speed:"));
+        assert!(error_of(|c| c.moving.pedestrian_speed = -1.0).starts_with("synthetic.moving.pedestrian_speed:"));
+        assert!(error_of(|c| c.moving.frame_interval_s = 0.0).starts_with("synthetic.moving.frame_interval_s:"));
     }
 
     #[test]
@@ -339,5 +430,22 @@ mod tests {
         assert_eq!(config.camera, CameraConfig::default());
         let err = serde_yaml_ng::from_str::<SyntheticConfig>("lidar: {beam: 16}\n").expect_err("typo is rejected");
         assert!(err.to_string().contains("unknown field `beam`"), "{err}");
+    }
+
+    #[test]
+    fn moving_objects_are_off_by_default_and_left_out_of_the_written_config() {
+        let config = SyntheticConfig::default();
+        assert!(config.moving.is_empty());
+        let written = serde_yaml_ng::to_string(&config).expect("serialises");
+        assert!(!written.contains("moving"), "{written}");
+        let moving: SyntheticConfig = serde_yaml_ng::from_str("moving: {cars: 2, pedestrians: 3}\n").expect("parses");
+        assert_eq!((moving.moving.cars, moving.moving.pedestrians), (2, 3));
+        assert!(serde_yaml_ng::to_string(&moving).expect("serialises").contains("moving"));
+        let value: serde_yaml_ng::Value = serde_yaml_ng::from_str("moving: {cars: -1}\n").expect("YAML");
+        let negative = serde_yaml_ng::from_value::<SyntheticConfig>(value).expect_err("negative count");
+        assert!(negative.to_string().starts_with("synthetic.moving.cars: must be a whole number"), "{negative}");
+        let half =
+            serde_yaml_ng::from_str::<SyntheticConfig>("moving: {pedestrians: 2.5}\n").expect_err("half a person");
+        assert!(half.to_string().contains("synthetic.moving.pedestrians: must be a whole number"), "{half}");
     }
 }

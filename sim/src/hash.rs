@@ -24,6 +24,7 @@ pub(crate) enum Stream {
     ConfusionChoice = 13,
     FrictionNoise = 14,
     Texture = 15,
+    Moving = 16,
 }
 
 pub(crate) use mlmap_core::rng::{mix, unit};
@@ -62,7 +63,12 @@ pub(crate) struct LayoutRng {
 
 impl LayoutRng {
     pub(crate) fn new(seed: u64) -> Self {
-        LayoutRng { key: key(seed, Stream::Layout, 0), counter: 0 }
+        LayoutRng::from_key(key(seed, Stream::Layout, 0))
+    }
+
+    /// A generator of its own for each use (each moving object, ...).
+    pub(crate) fn from_key(key: u64) -> Self {
+        LayoutRng { key, counter: 0 }
     }
 
     pub(crate) fn next_u64(&mut self) -> u64 {

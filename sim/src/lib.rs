@@ -13,6 +13,12 @@
 //! noisy friction measurements. It feeds `mlmap demo`, evaluation, the
 //! self-supervised labelling and network training.
 //!
+//! Optionally (`moving:` in the config, off by default) cars drive along the
+//! street and pedestrians walk the sidewalks, some crossing the street, on
+//! seeded paths: the sensors of frame `i` see them at their frame-`i` poses
+//! ([`SyntheticWorld::moving_objects`]), their returns have the class `car`,
+//! and the static truth (`truth_at`, `surface_samples`) leaves them out.
+//!
 //! Ground truth per surface point ([`SurfaceTruth`]) is a class from
 //! `config/labels/synthetic.yaml` ([`CLASSES`]), an exact traversability (class
 //! and geometry: slope against `robot.max_slope_rad`, step height against
@@ -59,6 +65,7 @@ mod ground;
 mod hash;
 mod layout;
 mod lidar;
+mod moving;
 mod network;
 mod primitives;
 mod samples;
@@ -67,10 +74,13 @@ mod shading;
 mod source;
 mod terrain;
 mod terrain_trace;
+mod traffic;
 mod trajectory;
 mod truth;
 mod world;
 
+#[cfg(test)]
+mod moving_tests;
 #[cfg(test)]
 mod tests;
 #[cfg(test)]
@@ -81,10 +91,12 @@ pub use classes::{
     class, class_is_traversable, label_set, label_set_yaml, ClassInfo, SurfaceTruth, CLASSES, NUM_CLASSES,
 };
 pub use config::{
-    CameraConfig, LidarConfig, NetworkConfig, RobotConfig, SyntheticConfig, MAX_SENSOR_RANGE, MAX_SIZE, MIN_SIZE,
+    CameraConfig, LidarConfig, MovingConfig, NetworkConfig, RobotConfig, SyntheticConfig, MAX_CARS, MAX_PEDESTRIANS,
+    MAX_SENSOR_RANGE, MAX_SIZE, MIN_SIZE,
 };
 pub use error::SyntheticError;
 pub use layout::Landmarks;
 pub use lidar::LidarFrame;
+pub use moving::{MovingKind, MovingObject, ON_SURFACE};
 pub use source::SyntheticCamera;
 pub use world::SyntheticWorld;

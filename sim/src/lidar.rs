@@ -10,8 +10,9 @@ use super::boundary::ObservedImage;
 use super::classes::SurfaceTruth;
 use super::config::LidarConfig;
 use super::hash::{combine, gaussian, key, Stream};
+use super::moving::MovingObject;
 use super::network::{NetworkSimulator, Observation, Sensor};
-use super::scene::Scene;
+use super::scene::{Scene, SurfaceRef};
 
 /// One LiDAR sweep with its ground truth.
 #[derive(Clone, Debug)]
@@ -26,6 +27,9 @@ pub struct LidarFrame {
     pub truth: Vec<SurfaceTruth>,
     /// The noiseless surface points in the world (map) frame, parallel to the points.
     pub surface_points: Vec<[f64; 3]>,
+    /// Whether each return came from a moving object (all false without any),
+    /// parallel to the points.
+    pub on_moving_object: Vec<bool>,
 }
 
 /// Unit ray directions in the sensor frame, beam-major.
@@ -47,8 +51,10 @@ fn ray_directions(config: &LidarConfig) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// The sweep from `pose`, among the scene and the frame's moving objects.
 pub(crate) fn render(
     scene: &Scene,
+    movers: &[MovingObject],
     config: &LidarConfig,
     network: &NetworkSimulator<'_>,
     pose: &Transform,
@@ -56,8 +62,11 @@ pub(crate) fn render(
 ) -> LidarFrame {
     let directions = ray_directions(config);
     let origin = pose.translation();
-    let hits: Vec<_> =
-        directions.par_iter().with_min_len(64).map(|&d| scene.cast(origin, pose.rotate(d), config.max_range)).collect();
+    let hits: Vec<_> = directions
+        .par_iter()
+        .with_min_len(64)
+        .map(|&d| scene.cast_among(movers, origin, pose.rotate(d), config.max_range))
+        .collect();
 
     let mut cells = vec![None; hits.len()];
     let mut returns = Vec::new();
@@ -69,6 +78,7 @@ pub(crate) fn render(
     }
     let truth: Vec<SurfaceTruth> = returns.par_iter().map(|(_, h)| scene.truth_of(h.surface, h.point)).collect();
     let surface_points: Vec<[f64; 3]> = returns.iter().map(|(_, h)| h.point).collect();
+    let on_moving_object = returns.iter().map(|(_, h)| matches!(h.surface, SurfaceRef::Moving { .. })).collect();
     let positions: Vec<(u32, u32)> = returns
         .iter()
         .map(|(ray, _)| ((ray / config.azimuth_steps) as u32, (ray % config.azimuth_steps) as u32))
@@ -118,5 +128,5 @@ pub(crate) fn render(
     scan.labels = Some(predictions.iter().map(|p| p.class).collect());
     scan.set_field(TRAVERSABILITY, Some(predictions.iter().map(|p| if p.traversable { 1.0 } else { 0.0 }).collect()));
     scan.set_field("friction", Some(predictions.iter().map(|p| p.friction).collect()));
-    LidarFrame { scan, truth, surface_points }
+    LidarFrame { scan, truth, surface_points, on_moving_object }
 }

@@ -100,13 +100,13 @@ impl OrientedBox {
         })
     }
 
-    fn footprint_bounds(&self) -> ([f64; 2], [f64; 2]) {
+    pub(crate) fn footprint_bounds(&self) -> ([f64; 2], [f64; 2]) {
         let ex = self.half[0] * self.cos.abs() + self.half[1] * self.sin.abs();
         let ey = self.half[0] * self.sin.abs() + self.half[1] * self.cos.abs();
         ([self.center[0] - ex, self.center[1] - ey], [self.center[0] + ex, self.center[1] + ey])
     }
 
-    fn intersect(&self, o: [f64; 3], d: [f64; 3]) -> Option<SolidHit> {
+    pub(crate) fn intersect(&self, o: [f64; 3], d: [f64; 3]) -> Option<SolidHit> {
         let lo = self.to_local(o);
         let ld = self.dir_to_local(d);
         let (mut t_near, mut t_far) = (f64::NEG_INFINITY, f64::INFINITY);
@@ -387,6 +387,15 @@ impl Shape {
                 [e.center[0] - e.radii[0], e.center[1] - e.radii[1]],
                 [e.center[0] + e.radii[0], e.center[1] + e.radii[1]],
             ),
+        }
+    }
+
+    /// Lowest and highest z of the solid.
+    pub(crate) fn vertical_bounds(&self) -> (f64, f64) {
+        match self {
+            Shape::Box(b) => (b.center[2] - b.half[2], b.center[2] + b.half[2]),
+            Shape::Cylinder(c) => (c.z0, c.z1),
+            Shape::Ellipsoid(e) => (e.center[2] - e.radii[2], e.center[2] + e.radii[2]),
         }
     }
 

@@ -5,6 +5,7 @@ use super::config::RobotConfig;
 use super::grid::{CullGrid, GridGeometry};
 use super::ground::GroundMap;
 use super::layout::Layout;
+use super::moving::{MovingKind, MovingObject};
 use super::primitives::{Face, Primitive};
 use super::terrain::Terrain;
 use super::terrain_trace::TerrainTracer;
@@ -16,7 +17,16 @@ const CULL_CELL: f64 = 2.0;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum SurfaceRef {
     Terrain,
-    Solid { index: u32, face: Face },
+    Solid {
+        index: u32,
+        face: Face,
+    },
+    /// Moving object `index` of the frame's list.
+    Moving {
+        index: u32,
+        kind: MovingKind,
+        face: Face,
+    },
 }
 
 /// The first surface along a ray.
@@ -83,6 +93,27 @@ impl Scene {
             }
         }
         best.map(|(t, normal, index, face)| Hit { t, point: at(t), normal, surface: SurfaceRef::Solid { index, face } })
+    }
+
+    /// The first surface hit by the ray among the scene and the frame's moving
+    /// objects; without any it is [`Scene::cast`]. A tie goes to the scene.
+    pub(crate) fn cast_among(&self, movers: &[MovingObject], o: [f64; 3], d: [f64; 3], t_max: f64) -> Option<Hit> {
+        let mut best = self.cast(o, d, t_max);
+        for (index, m) in movers.iter().enumerate() {
+            let Some(hit) = m.shape.intersect(o, d) else {
+                continue;
+            };
+            let closer = match best {
+                Some(b) => hit.t < b.t,
+                None => hit.t <= t_max,
+            };
+            if closer {
+                let point = [o[0] + hit.t * d[0], o[1] + hit.t * d[1], o[2] + hit.t * d[2]];
+                let surface = SurfaceRef::Moving { index: index as u32, kind: m.kind, face: hit.face };
+                best = Some(Hit { t: hit.t, point, normal: hit.normal, surface });
+            }
+        }
+        best
     }
 
     /// Height of the walkable ground at `(x, y)`: the terrain or the top of a

@@ -6,6 +6,7 @@
 
 use super::classes::class;
 use super::hash::{combine, key, signed_unit, unit, value_noise3, Stream};
+use super::moving::MovingKind;
 use super::primitives::{Face, Shape};
 use super::scene::{Hit, Scene, SurfaceRef};
 
@@ -133,6 +134,8 @@ impl Shader {
         match hit.surface {
             SurfaceRef::Solid { index, .. } => index as u64,
             SurfaceRef::Terrain => 0,
+            // Apart from the solids' styles: a moving object keeps its look in every frame.
+            SurfaceRef::Moving { index, .. } => combine(self.texture_key, index as u64),
         }
     }
 
@@ -166,10 +169,11 @@ impl Shader {
         }
     }
 
-    /// Paint in one of a few colours, dark glass on the cabin's sides.
+    /// Paint in one of a few colours, dark glass on the cabin's sides (moving
+    /// cars and pedestrians: [`Shader::moving`]).
     fn car(&self, scene: &Scene, hit: &Hit) -> [f64; 3] {
         let SurfaceRef::Solid { index, face } = hit.surface else {
-            return [0.5, 0.5, 0.5];
+            return self.moving(hit);
         };
         let prim = &scene.primitives[index as usize];
         const PAINTS: [[f64; 3]; 6] = [
@@ -186,6 +190,23 @@ impl Shader {
             [0.09, 0.11, 0.14]
         } else {
             paint
+        }
+    }
+
+    /// Moving cars in one of a few paints (roofs a little darker), pedestrians
+    /// in one of a few clothes colours.
+    fn moving(&self, hit: &Hit) -> [f64; 3] {
+        let SurfaceRef::Moving { kind, face, .. } = hit.surface else {
+            return [0.5, 0.5, 0.5];
+        };
+        const PAINTS: [[f64; 3]; 4] = [[0.70, 0.12, 0.10], [0.12, 0.25, 0.55], [0.88, 0.88, 0.86], [0.20, 0.20, 0.22]];
+        const CLOTHES: [[f64; 3]; 4] = [[0.15, 0.18, 0.35], [0.45, 0.12, 0.12], [0.30, 0.30, 0.28], [0.55, 0.50, 0.35]];
+        let style = self.style_of(hit);
+        let pick = |colours: &[[f64; 3]; 4]| colours[(style % 4) as usize];
+        match kind {
+            MovingKind::Car if face == Face::Top => scale(pick(&PAINTS), 0.8),
+            MovingKind::Car => pick(&PAINTS),
+            MovingKind::Pedestrian => pick(&CLOTHES),
         }
     }
 }

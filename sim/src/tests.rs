@@ -7,7 +7,7 @@ use super::classes::class;
 use super::*;
 
 /// A smaller world than the default (fewer rays), shared by the tests.
-fn small_config() -> SyntheticConfig {
+pub(crate) fn small_config() -> SyntheticConfig {
     SyntheticConfig {
         scans: 6,
         lidar: LidarConfig { azimuth_steps: 512, ..LidarConfig::default() },
@@ -29,7 +29,8 @@ fn small_world() -> &'static SyntheticWorld {
     WORLD.get_or_init(|| SyntheticWorld::generate(&small_config()).expect("small world generates"))
 }
 
-fn bits(frame: &LidarFrame) -> Vec<u32> {
+/// Every bit of a sweep: points, labels, traversability, friction.
+pub(crate) fn bits(frame: &LidarFrame) -> Vec<u32> {
     let mut out: Vec<u32> = frame.scan.points.iter().flat_map(|p| p.map(f32::to_bits)).collect();
     out.extend(frame.scan.labels.iter().flatten());
     out.extend(frame.scan.field(TRAVERSABILITY).into_iter().flatten().map(|v| v.to_bits()));

@@ -30,6 +30,10 @@ impl Scene {
                     && !self.step_too_high_near(p[0], p[1]);
                 SurfaceTruth { class: prim.class, traversable, friction: self.ground.friction(prim.class, p[0], p[1]) }
             }
+            SurfaceRef::Moving { kind, .. } => {
+                let class = kind.class();
+                SurfaceTruth { class, traversable: false, friction: self.ground.friction(class, p[0], p[1]) }
+            }
         }
     }
 
@@ -110,6 +114,8 @@ impl Scene {
         let on = match surface {
             SurfaceRef::Terrain => [p[0], p[1], self.terrain.height(p[0], p[1])],
             SurfaceRef::Solid { index, .. } => project_onto(&self.primitives[index as usize].shape, p),
+            // The static scene has none: `nearest_surface` never names one.
+            SurfaceRef::Moving { .. } => p,
         };
         Some(self.truth_of(surface, on))
     }

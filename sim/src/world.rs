@@ -8,9 +8,11 @@ use super::config::SyntheticConfig;
 use super::error::SyntheticError;
 use super::layout::{self, Landmarks};
 use super::lidar::{self, LidarFrame};
+use super::moving::{Mover, MovingObject};
 use super::network::NetworkSimulator;
 use super::scene::Scene;
 use super::shading::Shader;
+use super::traffic::{self, Street};
 use super::trajectory::{camera_mount, level_pose, sample_by_arc_length, smooth_curve};
 
 /// A procedural outdoor scene with exact ground truth, a robot trajectory through
@@ -26,6 +28,7 @@ pub struct SyntheticWorld {
     route: Vec<[f64; 2]>,
     landmarks: Landmarks,
     shader: Shader,
+    movers: Vec<Mover>,
 }
 
 impl SyntheticWorld {
@@ -39,10 +42,18 @@ impl SyntheticWorld {
         let landmarks = layout.landmarks.clone();
         let extent = ([-half[0], -half[1]], half);
         let scene = Scene::new(layout, extent, margin, config.robot.clone());
-        let poses = sample_by_arc_length(&route, config.scans)
+        let poses: Vec<Transform> = sample_by_arc_length(&route, config.scans)
             .into_iter()
             .map(|(p, yaw)| level_pose([p[0], p[1], scene.ground_height(p[0], p[1]) + config.lidar.mount_height], yaw))
             .collect();
+        let sensors: Vec<[f64; 3]> = poses.iter().map(Transform::translation).collect();
+        let street = Street {
+            scene: &scene,
+            landmarks: &landmarks,
+            sensors: &sensors,
+            visible_x: [-half[0] - margin, half[0] + margin],
+        };
+        let movers = traffic::plan(config, &street)?;
         Ok(SyntheticWorld {
             camera_mount: camera_mount(config.camera.offset, config.camera.pitch_down_deg.to_radians()),
             config: config.clone(),
@@ -51,6 +62,7 @@ impl SyntheticWorld {
             route,
             landmarks,
             shader: Shader::new(config.seed),
+            movers,
         })
     }
 
@@ -96,7 +108,7 @@ impl SyntheticWorld {
     /// If `i >= self.len()`.
     pub fn lidar(&self, i: usize) -> LidarFrame {
         let pose = self.pose(i);
-        lidar::render(&self.scene, &self.config.lidar, &self.network(), &pose, i)
+        lidar::render(&self.scene, &self.moving_objects(i), &self.config.lidar, &self.network(), &pose, i)
     }
 
     /// The camera image of frame `i`: colour, depth, exact and predicted labels.
@@ -107,7 +119,34 @@ impl SyntheticWorld {
         let pose = self.camera_pose(i);
         // No file behind the image: messages name the world and the frame.
         let name = format!("synthetic world (seed {}), camera frame {i}", self.config.seed).into();
-        camera::render(&self.scene, &self.config.camera, &self.network(), &self.shader, &pose, i, name)
+        let movers = self.moving_objects(i);
+        camera::render(&self.scene, &movers, &self.config.camera, &self.network(), &self.shader, &pose, i, name)
+    }
+
+    /// Whether anything moves in this world (`synthetic.moving`).
+    pub fn has_moving_objects(&self) -> bool {
+        !self.movers.is_empty()
+    }
+
+    /// The moving objects at frame `i`, in the same order in every frame
+    /// (empty in a world without). They are what the sensors of frame `i`
+    /// see besides the static scene; [`SyntheticWorld::truth_at`] and
+    /// [`SyntheticWorld::surface_samples`] know only the static scene.
+    ///
+    /// # Panics
+    /// If `i >= self.len()`.
+    pub fn moving_objects(&self, i: usize) -> Vec<MovingObject> {
+        self.check(i);
+        let t = i as f64 * self.config.moving.frame_interval_s;
+        self.movers.iter().enumerate().map(|(id, m)| m.at(t, &self.scene, id)).collect()
+    }
+
+    /// The moving object that `p` (world frame) is inside of, or on, at frame `i`.
+    ///
+    /// # Panics
+    /// If `i >= self.len()`.
+    pub fn moving_object_at(&self, p: [f64; 3], i: usize) -> Option<MovingObject> {
+        self.moving_objects(i).into_iter().find(|m| m.contains(p))
     }
 
     /// The truth of the visible surface nearest to `p` (world frame), if one is
@@ -176,6 +215,7 @@ impl std::fmt::Debug for SyntheticWorld {
             .field("size", &self.config.size)
             .field("frames", &self.len())
             .field("solids", &self.scene.primitives.len())
+            .field("moving_objects", &self.movers.len())
             .finish()
     }
 }

@@ -12,6 +12,11 @@
 //! Precision = TP/(TP+FP), recall = TP/(TP+FN), F1 their harmonic mean,
 //! IoU = TP/(TP+FP+FN); the unknown share is the fraction of truth cells called
 //! UNKNOWN. Cells a map knows outside the truth are not scored.
+//!
+//! A synthetic world with moving objects adds `ghost`: of the swept truth cells
+//! (FREE at the end of the run, filled by a moving object at some frame and
+//! crossed by a line of sight after it, see [`super::synthetic_truth`]), how
+//! many the map calls OCCUPIED: what it kept of objects that moved away.
 
 use anyhow::{anyhow, Context, Result};
 use mlmap_core::{CellKind, CellState, Map};
@@ -55,6 +60,24 @@ pub struct OccupancyEvaluation {
     pub unknown_share: f64,
     pub unknown_share_occupied: f64,
     pub unknown_share_free: f64,
+    /// Only against a synthetic world with moving objects.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ghost: Option<GhostCount>,
+}
+
+/// What a map kept of moving objects that left.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct GhostCount {
+    /// Swept cells the map calls OCCUPIED.
+    pub cells: u64,
+    /// Swept cells: FREE at the end, filled by a moving object earlier and seen after it left.
+    pub swept_cells: u64,
+}
+
+/// Counts the swept cells that `call` (at the cell centre) reads OCCUPIED.
+pub fn count_ghosts(swept: &[[i32; 3]], truth: &TruthMap, call: impl Fn([f64; 3]) -> CellState) -> GhostCount {
+    let cells = swept.iter().filter(|&&c| call(truth.center(c)) == CellState::Occupied).count() as u64;
+    GhostCount { cells, swept_cells: swept.len() as u64 }
 }
 
 /// Scores the calls `call(cell centre)` against the truth.
@@ -82,11 +105,18 @@ pub fn eval_occupancy(truth: &TruthMap, call: impl Fn([f64; 3]) -> CellState) ->
         unknown_share: share(occ_row[0] + free_row[0], n_occ + n_free),
         unknown_share_occupied: share(occ_row[0], n_occ),
         unknown_share_free: share(free_row[0], n_free),
+        ghost: None,
     }
 }
 
 /// Scores an mlmap map's `layer` (default: the first occupancy layer, else the first semantic layer).
 pub fn eval_occupancy_map(truth: &TruthMap, map: &Map, layer: Option<&str>) -> Result<(String, OccupancyEvaluation)> {
+    let (name, call) = map_calls(map, layer)?;
+    Ok((name, eval_occupancy(truth, call)))
+}
+
+/// The layer's name and its call at a point.
+fn map_calls<'m>(map: &'m Map, layer: Option<&str>) -> Result<(String, impl Fn([f64; 3]) -> CellState + 'm)> {
     let (l, g) = match layer {
         Some(n) => map.layer(n).ok_or_else(|| anyhow!("the map has no layer `{n}`"))?,
         None => map
@@ -99,33 +129,51 @@ pub fn eval_occupancy_map(truth: &TruthMap, map: &Map, layer: Option<&str>) -> R
         return Err(anyhow!("layer `{}` ({}) has no free/occupied state", l.name(), l.kind()));
     }
     let geo = map.geometry();
-    let e = eval_occupancy(truth, |p| match geo.cell_of(p) {
+    let call = move |p: [f64; 3]| match geo.cell_of(p) {
         Ok(cell) => {
             let (block, local) = geo.locate(cell);
             l.state(g.cell(block.key(), local).as_deref())
         }
         Err(_) => CellState::Unknown,
-    });
-    Ok((l.name().to_string(), e))
+    };
+    Ok((l.name().to_string(), call))
 }
 
 /// Scores an OctoMap tree.
 pub fn eval_occupancy_octree<K: TreeKind>(truth: &TruthMap, tree: &Tree<K>) -> OccupancyEvaluation {
+    eval_occupancy(truth, tree_calls(tree))
+}
+
+/// The tree's call at a point.
+fn tree_calls<K: TreeKind>(tree: &Tree<K>) -> impl Fn([f64; 3]) -> CellState + '_ {
     let thres = tree.occupancy_thres();
-    eval_occupancy(truth, |p| match tree.search(p[0], p[1], p[2]) {
+    move |p| match tree.search(p[0], p[1], p[2]) {
         None => CellState::Unknown,
         Some(o) if o > thres => CellState::Occupied,
         Some(_) => CellState::Free,
-    })
+    }
+}
+
+/// The truth on the evaluated lattice, with the swept cells where something moved.
+struct Truth {
+    map: TruthMap,
+    swept: Option<Vec<[i32; 3]>>,
+}
+
+/// Scores the calls and counts ghosts where the truth has swept cells.
+fn score(truth: &Truth, call: impl Fn([f64; 3]) -> CellState) -> OccupancyEvaluation {
+    let mut e = eval_occupancy(&truth.map, &call);
+    e.ghost = truth.swept.as_ref().map(|swept| count_ghosts(swept, &truth.map, &call));
+    e
 }
 
 /// The truth on `tree`'s lattice and the tree's scores against it.
 fn score_tree<K: TreeKind>(
     tree: &Tree<K>,
-    truth_at: impl Fn(f64) -> Result<TruthMap>,
-) -> Result<(TruthMap, OccupancyEvaluation)> {
+    truth_at: impl Fn(f64) -> Result<Truth>,
+) -> Result<(Truth, OccupancyEvaluation)> {
     let truth = truth_at(tree.resolution())?;
-    let e = eval_occupancy_octree(&truth, tree);
+    let e = score(&truth, tree_calls(tree));
     Ok((truth, e))
 }
 
@@ -138,9 +186,9 @@ pub fn run_occupancy_cli(
 ) -> Result<(serde_json::Value, String)> {
     // A dataset file names a synthetic world: its exact truth on the evaluated lattice.
     let is_world = truth_path.extension().is_some_and(|e| e == "yaml" || e == "yml");
-    let truth_at = |resolution: f64| -> Result<TruthMap> {
+    let truth_at = |resolution: f64| -> Result<Truth> {
         if !is_world {
-            return TruthMap::read(truth_path);
+            return Ok(Truth { map: TruthMap::read(truth_path)?, swept: None });
         }
         let cfg = mlmap::config::load(None, Some(truth_path), &[])?;
         if mlmap::dataset::format(&cfg)? != "synthetic" {
@@ -153,13 +201,14 @@ pub fn run_occupancy_cli(
         let bar = crate::progress::bar(world.len() as u64, "truth");
         let truth = super::synthetic_truth::synthetic_truth(&world, resolution, || bar.inc(1));
         bar.finish_and_clear();
-        Ok(truth)
+        Ok(Truth { map: truth.map, swept: truth.swept })
     };
     let (truth, e, source_key, source, layer_name) = match (map, octomap) {
         (Some(m), None) => {
             let map = mlmap::setup::load_map(m)?;
             let truth = truth_at(map.geometry().resolution())?;
-            let (name, e) = eval_occupancy_map(&truth, &map, layer)?;
+            let (name, call) = map_calls(&map, layer)?;
+            let e = score(&truth, call);
             (truth, e, "map", m, Some(name))
         }
         (None, Some(o)) => {
@@ -178,12 +227,12 @@ pub fn run_occupancy_cli(
         v["layer"] = serde_json::json!(n);
     }
     v["truth"] = serde_json::json!(truth_path.display().to_string());
-    v["truth_resolution"] = serde_json::json!(truth.resolution);
+    v["truth_resolution"] = serde_json::json!(truth.map.resolution);
     let what = match &layer_name {
         Some(n) => format!("{} (layer {n})", source.display()),
         None => format!("{} (OctoMap)", source.display()),
     };
-    let human = format!(
+    let mut human = format!(
         "{what} vs {}: {} truth cells ({} occupied)\n           precision  recall     F1    IoU\noccupied   {:9.4} {:7.4} {:6.4} {:6.4}\nfree       {:9.4} {:7.4} {:6.4} {:6.4}\nunknown share {:.4} (occupied {:.4}, free {:.4})\n",
         truth_path.display(),
         e.truth_cells,
@@ -200,6 +249,13 @@ pub fn run_occupancy_cli(
         e.unknown_share_occupied,
         e.unknown_share_free
     );
+    if let Some(g) = e.ghost {
+        let share = if g.swept_cells == 0 { 0.0 } else { g.cells as f64 / g.swept_cells as f64 };
+        human += &format!(
+            "ghost cells {} of {} swept by moving objects ({share:.4}): OCCUPIED where an object has left\n",
+            g.cells, g.swept_cells
+        );
+    }
     Ok((v, human))
 }
 
@@ -224,5 +280,16 @@ mod tests {
         assert!((e.free.precision - 1.0).abs() < 1e-12 && (e.free.recall - 0.5).abs() < 1e-12);
         assert!((e.unknown_share - 0.25).abs() < 1e-12);
         assert!((e.unknown_share_occupied - 0.5).abs() < 1e-12);
+        assert_eq!(e.ghost, None);
+        assert!(serde_json::to_value(&e).unwrap().get("ghost").is_none(), "no ghost object without moving objects");
+    }
+
+    #[test]
+    fn ghosts_are_the_swept_cells_called_occupied() {
+        let truth =
+            TruthMap { resolution: 1.0, cells: vec![([0, 0, 0], false), ([1, 0, 0], false), ([2, 0, 0], false)] };
+        let swept = [[0, 0, 0], [1, 0, 0]];
+        let g = count_ghosts(&swept, &truth, |p| if p[0] < 1.0 { CellState::Occupied } else { CellState::Free });
+        assert_eq!(g, GhostCount { cells: 1, swept_cells: 2 });
     }
 }
