@@ -36,6 +36,8 @@ const KEYS: &[(&str, Ty, &str)] = &[
     ("max_range", Ty::Float, "hits farther than this are dropped (m); < 0 disables"),
     ("compat", Ty::Str, "exact | la3dm"),
     ("seed", Ty::Int, "seed of sampled pseudo-measurements"),
+    ("memory_radius", Ty::Float, "bounded memory: blocks farther than this from the sensor leave RAM (m); <= 0: off"),
+    ("memory_evicted", Ty::Str, "bounded memory: spill (to a file beside the map, restored on return) | drop (local map)"),
     ("layers", Ty::Any, "the map's layers (mlmap extension); default: one semantic layer"),
     // Semantic layer.
     ("num_class", Ty::Int, "number of classes including class 0 = free"),

@@ -28,6 +28,27 @@ pub fn map_params(cfg: &RawConfig) -> Result<MapParams> {
     Ok(MapParams { geometry, kernel, prepare, seed: cfg.i64_or("seed", 0) as u64 })
 }
 
+/// Puts `map` in the bounded memory `memory_radius` / `memory_evicted` ask
+/// for, its spill file in `dir`; nothing when `memory_radius` is unset or ≤ 0.
+/// An error if the radius does not cover a scan's reach on `map`.
+pub fn bound_memory(cfg: &RawConfig, map: &mut Map, dir: &Path) -> Result<()> {
+    let radius = cfg.f64_or("memory_radius", -1.0);
+    if radius.is_nan() {
+        return Err(config_error!("parameter `memory_radius`: is NaN"));
+    }
+    if radius <= 0.0 {
+        return Ok(());
+    }
+    let evicted = match cfg.str_or("memory_evicted", "spill") {
+        "spill" => mlmap_core::Evicted::Spill,
+        "drop" => mlmap_core::Evicted::Drop,
+        other => return Err(config_error!("parameter `memory_evicted`: `{other}` (spill | drop)")),
+    };
+    let spill = mlmap_core::Spill::new(radius, evicted, dir)?;
+    map.bound_memory(spill)?;
+    Ok(())
+}
+
 /// The configuration's own warnings (deprecated or ignored keys) and those
 /// of its map parameters ([`MapParams::warnings`]), for the CLI and the nodes
 /// to print before any work.

@@ -35,6 +35,37 @@ pub struct BenchResult {
     pub blocks_by_decile: Vec<usize>,
     pub cells: usize,
     pub bytes_per_cell: f64,
+    /// Bounded memory (`memory_radius`): what left RAM.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub memory: Option<MemoryReport>,
+}
+
+/// What bounded memory holds at the end of a run.
+#[derive(Clone, Debug, Serialize)]
+pub struct MemoryReport {
+    pub radius_m: f64,
+    pub evicted: mlmap_core::Evicted,
+    /// Blocks (all layers) in the spill file at the end, and dropped over the run.
+    pub spilled_blocks: usize,
+    pub dropped_blocks: usize,
+    pub spill_file_bytes: u64,
+    /// Blocks moved out of RAM and back into it over the run.
+    pub evictions: usize,
+    pub restorations: usize,
+}
+
+impl MemoryReport {
+    pub fn of(map: &Map) -> Option<MemoryReport> {
+        map.spill().map(|s| MemoryReport {
+            radius_m: s.radius(),
+            evicted: s.evicted(),
+            spilled_blocks: s.counts().0,
+            dropped_blocks: s.counts().1,
+            spill_file_bytes: s.file_bytes(),
+            evictions: s.moves().evicted,
+            restorations: s.moves().restored,
+        })
+    }
 }
 
 /// Saving the benchmarked map to a file and loading it back.
@@ -53,7 +84,8 @@ pub struct FileTiming {
     pub peak_rss_mb_loaded: f64,
 }
 
-/// Saves `map` into a temporary folder in `dir` and loads it back, timed.
+/// Saves `map` into a temporary folder in `dir` and loads it back, timed. A
+/// map in bounded memory is not loaded back: that would hold all of it in RAM.
 pub fn time_map_file(map: &Map, dir: &std::path::Path) -> Result<FileTiming> {
     let tmp = tempfile::tempdir_in(dir)?;
     let path = tmp.path().join("bench.mlmap");
@@ -63,11 +95,14 @@ pub fn time_map_file(map: &Map, dir: &std::path::Path) -> Result<FileTiming> {
     let save_ms = t.elapsed().as_secs_f64() * 1e3;
     let peak_rss_mb_saved = peak_rss_mb();
     let bytes = std::fs::metadata(&path)?.len();
-    let t = Instant::now();
-    let loaded = mlmap::setup::load_map(&path)?;
-    let load_ms = t.elapsed().as_secs_f64() * 1e3;
-    let peak_rss_mb_loaded = peak_rss_mb();
-    drop(loaded);
+    let (mut load_ms, mut peak_rss_mb_loaded) = (0.0, peak_rss_mb_saved);
+    if map.spill().is_none() {
+        let t = Instant::now();
+        let loaded = mlmap::setup::load_map(&path)?;
+        load_ms = t.elapsed().as_secs_f64() * 1e3;
+        peak_rss_mb_loaded = peak_rss_mb();
+        drop(loaded);
+    }
     let per_gb = |ms: f64| ms * 1e-3 / (bytes.max(1) as f64 * 1e-9);
     Ok(FileTiming {
         bytes,
@@ -171,6 +206,7 @@ pub fn bench(map: &mut Map, source: &dyn ScanSource, on_scan: impl Fn(usize)) ->
         blocks_by_decile,
         cells: s.cells,
         bytes_per_cell: s.bytes_per_cell,
+        memory: MemoryReport::of(map),
     })
 }
 

@@ -340,6 +340,8 @@ fn run(cli: &Cli) -> Result<()> {
             if !staged.is_whole() {
                 eprintln!("warning: {} is replaced file by file (it holds the working folder)", out.display());
             }
+            // Bounded memory: the spill file lives beside the map (anonymous: gone with the process).
+            setup::bound_memory(&c, &mut map, staged.path())?;
             let t = Instant::now();
             let bar = progress::bar((end - first) as u64, "mapping");
             for i in first..end {
@@ -357,6 +359,9 @@ fn run(cli: &Cli) -> Result<()> {
             v["dataset"] = json!(source.describe());
             v["config"] = c.to_json();
             v["parameters"] = c.provenance();
+            if let Some(m) = mlmap_cli::bench::MemoryReport::of(&map) {
+                v["memory"] = serde_json::to_value(m)?;
+            }
             atomic::write_bytes_atomic(
                 &staged.path().join("summary.json"),
                 serde_json::to_string_pretty(&v)?.as_bytes(),
@@ -458,6 +463,7 @@ fn run(cli: &Cli) -> Result<()> {
             print_parameters(&c);
             let source = dataset::open(&c)?;
             let mut map = setup::new_map(&c)?;
+            setup::bound_memory(&c, &mut map, &std::env::temp_dir())?;
             let bar = progress::bar(source.len() as u64, "bench");
             let r = bench::bench(&mut map, source.as_ref(), |_| bar.inc(1))?;
             bar.finish_and_clear();

@@ -129,21 +129,26 @@ impl<W: Write> Write for Hashing<W> {
 
 /// Writes a map file to `out` block by block: saving holds one block's
 /// encoding at a time, never a copy of the file.
+/// A map in bounded memory writes its spilled blocks too, in key order among
+/// the others: the same bytes as with every block in RAM.
 pub fn write_to(map: &Map, out: &mut dyn Write) -> std::io::Result<()> {
     let (params, layers, grids, scans) = map.parts();
+    let spill = map.spill();
+    let spilled = |l: usize| -> Vec<BlockKey> { spill.map(|s| s.keys(l).collect()).unwrap_or_default() };
     let header = FileHeader {
         params: *params,
         scans,
         layers: layers
             .iter()
             .zip(grids)
-            .map(|(l, g)| LayerHeader {
+            .enumerate()
+            .map(|(i, (l, g))| LayerHeader {
                 name: l.name().to_string(),
                 kind: l.kind().to_string(),
                 channels: l.channels(),
                 params: l.params(),
                 class_names: l.class_names(),
-                blocks: g.len(),
+                blocks: g.len() + spilled(i).len(),
             })
             .collect(),
     };
@@ -154,16 +159,42 @@ pub fn write_to(map: &Map, out: &mut dyn Write) -> std::io::Result<()> {
     w.write_all(&(json.len() as u64).to_le_bytes())?;
     w.write_all(&json)?;
     let mut block = Vec::new();
-    for g in grids {
-        for key in g.sorted_keys() {
+    for (i, g) in grids.iter().enumerate() {
+        let mut keys = g.sorted_keys();
+        keys.extend(spilled(i));
+        keys.sort_unstable();
+        for key in keys {
             block.clear();
             block.extend_from_slice(&key.0.to_le_bytes());
-            write_block(&mut block, g.block(key).expect("listed key"), g.channels());
+            match (g.block(key), spill) {
+                (Some(b), _) => write_block(&mut block, b, g.channels()),
+                (None, Some(s)) => {
+                    let bytes = s.read(i, key).map_err(|e| std::io::Error::other(e.to_string()))?;
+                    block.extend_from_slice(&bytes.expect("a spilled key"));
+                }
+                (None, None) => unreachable!("keys come from the grid or the spill"),
+            }
             w.write_all(&block)?;
         }
     }
     let crc = w.crc.finalize();
     w.inner.write_all(&crc.to_le_bytes())
+}
+
+/// One block of `grid` in the file's block encoding (without its key).
+pub fn encode_block(grid: &LayerGrid, key: BlockKey) -> Vec<u8> {
+    let mut out = Vec::new();
+    write_block(&mut out, grid.block(key).expect("a block of the grid"), grid.channels());
+    out
+}
+
+/// Puts a block encoded by [`encode_block`] into `grid` (which must lack it).
+pub fn decode_block(grid: &mut LayerGrid, key: BlockKey, bytes: &[u8]) -> Result<()> {
+    let path = Path::new("<spill file of memory_radius>");
+    let mut src = bytes;
+    let mut r = Reader { src: &mut src, pos: 0, len: bytes.len(), path, buf: Vec::new() };
+    let slot = grid.slot_or_insert(key);
+    read_block(&mut r, grid, slot, "spilled block")
 }
 
 /// Serialises a map to bytes.

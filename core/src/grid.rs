@@ -125,7 +125,10 @@ pub struct LayerGrid {
     plane_of: Vec<u32>,
     arenas: Vec<Arena>,
     planes_per_arena: usize,
+    /// Plane ids handed out, including the freed ones.
     plane_count: usize,
+    /// Planes of removed blocks, zeroed, for reuse.
+    free: Vec<u32>,
     zeros: Box<[f32]>,
 }
 
@@ -152,6 +155,7 @@ impl LayerGrid {
             arenas: Vec::new(),
             planes_per_arena: (ARENA_BYTES / plane_bytes).max(1),
             plane_count: 0,
+            free: Vec::new(),
             zeros: vec![0.0; cells_per_block].into_boxed_slice(),
         }
     }
@@ -179,7 +183,7 @@ impl LayerGrid {
 
     /// Number of allocated planes over all blocks.
     pub fn planes(&self) -> usize {
-        self.plane_count
+        self.plane_count - self.free.len()
     }
 
     pub fn contains(&self, key: BlockKey) -> bool {
@@ -232,6 +236,31 @@ impl LayerGrid {
         s
     }
 
+    /// Removes a block; its planes are zeroed and reused by later blocks. The
+    /// last slot's block takes its slot.
+    pub fn remove(&mut self, key: BlockKey) -> bool {
+        let Some(slot) = self.index.remove(&key) else { return false };
+        let (slot, ch) = (slot as usize, self.channels);
+        for c in 0..ch {
+            let p = self.plane_of[slot * ch + c];
+            if p != NO_PLANE {
+                let (arena, floats) = self.place(p);
+                self.arenas[arena].floats_mut()[floats].fill(0.0);
+                self.free.push(p);
+            }
+        }
+        let last = self.keys.len() - 1;
+        if slot != last {
+            let moved = self.keys[last];
+            self.keys[slot] = moved;
+            self.plane_of.copy_within(last * ch..(last + 1) * ch, slot * ch);
+            self.index.insert(moved, slot as u32);
+        }
+        self.keys.pop();
+        self.plane_of.truncate(last * ch);
+        true
+    }
+
     pub fn key_of_slot(&self, slot: u32) -> BlockKey {
         self.keys[slot as usize]
     }
@@ -241,6 +270,10 @@ impl LayerGrid {
         assert!(channel < self.channels, "channel {channel} of a grid with {} channels", self.channels);
         let at = slot as usize * self.channels + channel;
         if self.plane_of[at] == NO_PLANE {
+            if let Some(p) = self.free.pop() {
+                self.plane_of[at] = p;
+                return p;
+            }
             if self.plane_count == self.arenas.len() * self.planes_per_arena {
                 self.arenas.push(Arena::new(self.arena_bytes()));
             }
@@ -314,7 +347,7 @@ impl LayerGrid {
     /// only reserved address space until planes are placed there.
     pub fn memory_bytes(&self) -> usize {
         let index = self.index.capacity() * (std::mem::size_of::<(BlockKey, u32)>() + 1);
-        self.keys.capacity() * 8 + self.plane_of.capacity() * 4 + self.plane_count * self.cells_per_block * 4 + index
+        self.keys.capacity() * 8 + self.plane_of.capacity() * 4 + self.planes() * self.cells_per_block * 4 + index
     }
 }
 
@@ -335,6 +368,30 @@ impl Clone for LayerGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn removed_blocks_free_their_planes_for_the_next_and_keep_the_others() {
+        let mut g = LayerGrid::new(2, 8);
+        for k in 1..=3u64 {
+            let s = g.slot_or_insert(BlockKey(k));
+            g.plane_mut(s, 0)[0] = k as f32;
+            g.plane_mut(s, 1)[7] = 10.0 * k as f32;
+        }
+        assert!(g.remove(BlockKey(1)) && !g.remove(BlockKey(1)));
+        assert_eq!((g.len(), g.planes()), (2, 4));
+        assert!(g.block(BlockKey(1)).is_none());
+        // The last block took the freed slot, its values intact.
+        assert_eq!(g.cell(BlockKey(3), 7).unwrap().as_slice(), &[0.0, 30.0]);
+        assert_eq!(g.cell(BlockKey(2), 0).unwrap().as_slice(), &[2.0, 0.0]);
+        // A new block reuses a freed plane, zeroed.
+        let s = g.slot_or_insert(BlockKey(9));
+        assert!(g.plane_mut(s, 1).iter().all(|&v| v == 0.0));
+        assert_eq!(g.planes(), 5);
+        assert_eq!(g.plane_count, 6, "no plane beyond the six ever used");
+        let mut keys = g.sorted_keys();
+        keys.dedup();
+        assert_eq!(keys, vec![BlockKey(2), BlockKey(3), BlockKey(9)]);
+    }
 
     #[test]
     fn blocks_are_allocated_once_and_planes_on_demand() {

@@ -19,6 +19,7 @@
 // Lattice loops index several per-axis arrays with one counter.
 #![allow(clippy::needless_range_loop)]
 pub mod atomic;
+pub mod bounded;
 pub mod compat;
 pub mod error;
 pub mod file;
@@ -34,10 +35,12 @@ pub mod prepare;
 pub mod radix;
 pub mod rng;
 pub mod scan;
+pub mod spill;
 pub mod testing;
 pub mod transform;
 pub mod voxel;
 
+pub use bounded::KeepReport;
 pub use compat::Compat;
 pub use error::{MapError, Result};
 pub use geometry::{BlockCoord, BlockKey, CellIndex, Geometry};
@@ -54,5 +57,6 @@ pub use layer::{
 pub use map::{FoldReport, InsertReport, LayerReport, LayerSummary, Map, MapParams, MapSummary};
 pub use prepare::{prepare, FreeSpace, PrepareParams, PreparedScan};
 pub use scan::{Scan, TRAVERSABILITY};
+pub use spill::{Evicted, Spill};
 pub use transform::Transform;
 pub use voxel::PointCloud;

@@ -15,6 +15,7 @@ use crate::kernel::{KernelForm, KernelTable, SparseKernel};
 use crate::layer::{categorical_argmax, CellState, CellValue, Layer, LayerView, Posterior, UpdateContext};
 use crate::prepare::{prepare, PrepareParams, PreparedScan};
 use crate::scan::Scan;
+use crate::spill::Spill;
 
 /// Map-wide parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -142,6 +143,8 @@ pub struct Map {
     grids: Vec<LayerGrid>,
     scans: u64,
     schedule: Schedule,
+    /// Bounded memory: where blocks beyond the radius are (see `bounded`).
+    spill: Option<Spill>,
 }
 
 /// When each layer (in update order) runs and is folded within a scan.
@@ -286,7 +289,7 @@ impl Map {
         };
         let table = KernelTable::new(&params.kernel, form);
         let schedule = Schedule::new(&layers);
-        Ok(Map { params, table, layers, grids, scans, schedule })
+        Ok(Map { params, table, layers, grids, scans, schedule, spill: None })
     }
 
     pub fn params(&self) -> &MapParams {
@@ -328,6 +331,9 @@ impl Map {
     /// Folds an already prepared scan into the layers that can use it (see
     /// [`Layer::skips`]); a scan no layer can use is an error. On error the map is unchanged.
     pub fn insert_prepared(&mut self, prepared: &PreparedScan) -> Result<InsertReport> {
+        if self.spill.is_some() {
+            self.keep_near(prepared.origin.map(f64::from))?;
+        }
         let compat = self.params.compat();
         let skipped = self.skipped_layers(prepared);
         if skipped.iter().all(Option::is_some) {
@@ -490,7 +496,14 @@ impl Map {
 
     pub fn value_of_cell(&self, cell: CellIndex) -> Vec<(String, CellValue)> {
         let (block, local) = self.params.geometry.locate(cell);
-        self.layers().map(|(l, g)| (l.name().to_string(), l.value(g.cell(block.key(), local).as_deref()))).collect()
+        let key = block.key();
+        self.layers()
+            .enumerate()
+            .map(|(i, (l, g))| {
+                let stats = g.cell(key, local).or_else(|| self.spilled_cell(i, key, local));
+                (l.name().to_string(), l.value(stats.as_deref()))
+            })
+            .collect()
     }
 
     /// One layer's value at `p` (`None` if the layer does not exist).
@@ -667,6 +680,24 @@ impl Map {
     }
 
     /// Parts for saving: parameters, layers, grids, scan count.
+    /// The layers' grids, in update order, for moving blocks in and out of RAM (`bounded`).
+    pub(crate) fn grids_mut(&mut self) -> &mut [LayerGrid] {
+        &mut self.grids
+    }
+
+    pub(crate) fn set_spill(&mut self, spill: Spill) {
+        self.spill = Some(spill);
+    }
+
+    pub(crate) fn take_spill(&mut self) -> Option<Spill> {
+        self.spill.take()
+    }
+
+    /// Where blocks out of RAM are, in bounded memory.
+    pub fn spill(&self) -> Option<&Spill> {
+        self.spill.as_ref()
+    }
+
     pub fn parts(&self) -> (&MapParams, &[Box<dyn Layer>], &[LayerGrid], u64) {
         (&self.params, &self.layers, &self.grids, self.scans)
     }
@@ -676,6 +707,9 @@ impl Map {
         let n = self.params.geometry.cells_per_block();
         for (g, l) in self.grids.iter_mut().zip(&self.layers) {
             *g = LayerGrid::new(l.channels(), n);
+        }
+        if let Some(s) = self.spill.as_mut() {
+            s.clear();
         }
         self.scans = 0;
     }

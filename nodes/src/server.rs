@@ -158,10 +158,13 @@ impl MapServer {
     /// `~reset` and `~stats`, and starts the marker thread.
     pub fn start(map: Map, cfg: &RawConfig, default_frame: &str) -> Result<(MapServer, Vec<rosrust::Service>)> {
         let map_file = cfg.path("map_file").unwrap_or_else(|| PathBuf::from("mlmap_map.mlmap"));
-        let map = match resumed(cfg, &map_file)? {
+        let mut map = match resumed(cfg, &map_file)? {
             Some(saved) => saved,
             None => map,
         };
+        // Bounded memory (`memory_radius`): the spill file beside the map file.
+        let dir = map_file.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        mlmap::setup::bound_memory(cfg, &mut map, dir)?;
         let z_range = (cfg.f64_or("min_z", 0.0), cfg.f64_or("max_z", 0.0));
         let topics = plan(&map, cfg)
             .into_iter()
