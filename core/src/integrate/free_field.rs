@@ -4,7 +4,7 @@
 //! kernel would reach the return's own cell.
 //!
 //! A scan's beams are cut into (region, beam) pairs, a region being a cube of
-//! 2×2×2 blocks at the default block edge (fewer, longer pieces per beam): the
+//! 16 cells a side (whole blocks; fewer, longer pieces per beam than blocks): the
 //! part of a beam that can reach a region is the segment clipped to the
 //! region's cell-centre box grown by `ell`. Pairs are grouped by region and
 //! each region sums its beams in beam order on one task, so the field is
