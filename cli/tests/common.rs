@@ -43,3 +43,16 @@ pub fn map_dataset(cfg: &RawConfig) -> mlmap::core::Map {
 pub fn within(actual: f64, expected: f64, rel: f64) -> bool {
     (actual - expected).abs() <= rel * expected.abs()
 }
+
+/// Runs the `mlmap` binary in the repository root: (success, stdout, stderr).
+pub fn mlmap(args: &[&str]) -> (bool, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_mlmap")).args(args).current_dir(repo()).output().unwrap();
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+/// Runs `mlmap` and parses its stdout as JSON; fails the test if it fails.
+pub fn json(args: &[&str]) -> serde_json::Value {
+    let (ok, out, err) = mlmap(args);
+    assert!(ok, "mlmap {args:?}: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("not JSON ({e}): {out}"))
+}

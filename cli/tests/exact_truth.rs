@@ -3,21 +3,8 @@
 
 mod common;
 
-use std::process::Command;
-
-use common::repo;
+use common::{json, mlmap};
 use serde_json::Value;
-
-fn mlmap(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mlmap")).args(args).current_dir(repo()).output().unwrap();
-    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
-}
-
-fn json(args: &[&str]) -> Value {
-    let (ok, out, err) = mlmap(args);
-    assert!(ok, "mlmap {args:?}: {err}");
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("not JSON ({e}): {out}"))
-}
 
 #[test]
 fn a_map_and_an_octomap_of_one_run_are_scored_on_the_same_exact_truth() {

@@ -6,22 +6,10 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-use common::repo;
+use common::{json, mlmap, repo};
 use serde_json::Value;
 use serde_yaml_ng::Value as Yaml;
-
-fn mlmap(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mlmap")).args(args).current_dir(repo()).output().unwrap();
-    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
-}
-
-fn json(args: &[&str]) -> Value {
-    let (ok, out, err) = mlmap(args);
-    assert!(ok, "mlmap {args:?}: {err}");
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("not JSON ({e}): {out}"))
-}
 
 /// The shipped moving world with 8 frames of a 16 × 256 LiDAR mapped to 20 m,
 /// written to `dir/NAME.yaml`; without its moving objects unless `moving`.
