@@ -56,7 +56,7 @@ impl Stencil {
     pub(super) fn pays_off(&self, beams: usize, edge: usize) -> bool {
         let tube = std::f64::consts::PI * (self.reach as f64).powi(2);
         let exact = beams as f64 * edge as f64 * tube * EXACT_CELL_COST;
-        let samples = beams as f64 * edge as f64 * 2.0 * SAMPLE_COST;
+        let samples = beams as f64 * edge as f64 / sample_spacing(self.reach) * SAMPLE_COST;
         let convolve = (edge * edge * edge * self.offsets.len()) as f64 * MAC_COST;
         convolve + samples < exact
     }
@@ -68,6 +68,16 @@ impl Stencil {
 const EXACT_CELL_COST: f64 = 8.0;
 const SAMPLE_COST: f64 = 8.0;
 const MAC_COST: f64 = 0.5;
+/// Spacing of a beam's samples on the lattice, in cells: half a cell where the
+/// kernel spans two cells or fewer, one cell for wider kernels (whose error
+/// it barely changes: 2.8 % against 2.6 % L1 at three cells).
+fn sample_spacing(reach: usize) -> f64 {
+    if reach <= 2 {
+        0.5
+    } else {
+        1.0
+    }
+}
 
 /// Adds the free segments of `beams` to `values` (the region's cells) through the lattice.
 pub(super) fn add_by_stencil<'b>(
@@ -84,22 +94,28 @@ pub(super) fn add_by_stencil<'b>(
     // Lattice point (i, j, k) is the centre of cell `first + (i, j, k) − r`.
     let base: [f64; 3] = std::array::from_fn(|a| (regions.first_cell(region.0[a]) - r as i32) as f64 + 0.5);
     let mut mass = vec![0f32; m * m * m];
-    let step_max = res / 2.0;
+    let step_max = res * sample_spacing(stencil.reach);
+    let inv_res = 1.0 / res;
+    let top = (m - 2) as f64;
     for beam in beams {
         let Some((t0, t1)) = clip_to_region(o, beam, region, regions) else { continue };
         let steps = ((t1 - t0) / step_max).ceil().max(1.0) as usize;
         let h = (t1 - t0) / steps as f64;
+        // Lattice coordinates of the samples, stepped along the beam (all ≥ 0 inside the margin).
+        let first: [f64; 3] = std::array::from_fn(|a| (o[a] + beam.u[a] * (t0 + 0.5 * h)) * inv_res - base[a]);
+        let step: [f64; 3] = std::array::from_fn(|a| beam.u[a] * h * inv_res);
+        let w = h as f32;
         for s in 0..steps {
-            let t = t0 + (s as f64 + 0.5) * h;
-            let g: [f64; 3] = std::array::from_fn(|a| (o[a] + beam.u[a] * t) / res - base[a]);
-            let i: [usize; 3] = std::array::from_fn(|a| (g[a].floor().max(0.0) as usize).min(m - 2));
-            let f: [f32; 3] = std::array::from_fn(|a| (g[a] - i[a] as f64).clamp(0.0, 1.0) as f32);
-            let w = h as f32;
+            let g: [f64; 3] = std::array::from_fn(|a| (first[a] + step[a] * s as f64).clamp(0.0, top + 1.0));
+            // Truncation is floor here: g ≥ 0.
+            let i: [usize; 3] = std::array::from_fn(|a| (g[a] as usize).min(m - 2));
+            let f: [f32; 3] = std::array::from_fn(|a| (g[a] - i[a] as f64) as f32);
             for (dz, wz) in [(0, 1.0 - f[2]), (1, f[2])] {
                 for (dy, wy) in [(0, 1.0 - f[1]), (1, f[1])] {
                     let row = (i[2] + dz) * m * m + (i[1] + dy) * m + i[0];
-                    mass[row] += w * wz * wy * (1.0 - f[0]);
-                    mass[row + 1] += w * wz * wy * f[0];
+                    let wzy = w * wz * wy;
+                    mass[row] += wzy * (1.0 - f[0]);
+                    mass[row + 1] += wzy * f[0];
                 }
             }
         }
@@ -166,7 +182,7 @@ mod tests {
             let worst = exact.iter().zip(&lattice).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
             let diff: f64 = exact.iter().zip(&lattice).map(|(a, b)| (a - b).abs() as f64).sum();
             assert!(peak > 1.0);
-            assert!(worst < 0.08 * peak, "worst {worst} of {peak}");
+            assert!(worst < 0.06 * peak, "worst {worst} of {peak}");
             assert!(diff < 0.04 * total, "L1 {diff} of {total}");
         }
     }
