@@ -134,7 +134,6 @@ impl<W: Write> Write for Hashing<W> {
 pub fn write_to(map: &Map, out: &mut dyn Write) -> std::io::Result<()> {
     let (params, layers, grids, scans) = map.parts();
     let spill = map.spill();
-    let spilled = |l: usize| -> Vec<BlockKey> { spill.map(|s| s.keys(l).collect()).unwrap_or_default() };
     let header = FileHeader {
         params: *params,
         scans,
@@ -148,7 +147,7 @@ pub fn write_to(map: &Map, out: &mut dyn Write) -> std::io::Result<()> {
                 channels: l.channels(),
                 params: l.params(),
                 class_names: l.class_names(),
-                blocks: g.len() + spilled(i).len(),
+                blocks: g.len() + spill.map_or(0, |s| s.len(i)),
             })
             .collect(),
     };
@@ -161,7 +160,9 @@ pub fn write_to(map: &Map, out: &mut dyn Write) -> std::io::Result<()> {
     let mut block = Vec::new();
     for (i, g) in grids.iter().enumerate() {
         let mut keys = g.sorted_keys();
-        keys.extend(spilled(i));
+        if let Some(s) = spill {
+            keys.extend(s.keys(i));
+        }
         keys.sort_unstable();
         for key in keys {
             block.clear();

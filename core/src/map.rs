@@ -483,7 +483,7 @@ impl Map {
             field.add_to(&mut self.grids[i], term.channel, term.value);
             fold.layers.push(report.layers[i].name.clone());
         }
-        report.touched.extend_from_slice(&field.keys);
+        report.touched.extend(field.keys());
         fold.ms = start.elapsed().as_secs_f64() * 1e3;
         report.folds.push(fold);
     }

@@ -237,18 +237,30 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
 
     let in_range: Vec<bool> = hits.positions.par_iter().map(within).collect();
 
-    if params.free_space == FreeSpace::Dense {
-        // The beams themselves are the free evidence (`integrate::FreeField`).
-        return Ok(PreparedScan {
-            sequence,
-            origin,
-            hits,
-            in_range,
-            free: Vec::new(),
-            raw_positions: raw.positions,
-            dropped_non_finite: non_finite,
-        });
-    }
+    // Dense free space: the beams themselves are the free evidence (`integrate::FreeField`).
+    let free = match params.free_space {
+        FreeSpace::Points => sample_free_space(&hits, &in_range, origin, sequence, params)?,
+        FreeSpace::Dense => Vec::new(),
+    };
+    Ok(PreparedScan {
+        sequence,
+        origin,
+        hits,
+        in_range,
+        free,
+        raw_positions: raw.positions,
+        dropped_non_finite: non_finite,
+    })
+}
+
+/// Free-space samples along the beams of the in-range hits, downsampled.
+fn sample_free_space(
+    hits: &PointCloud,
+    in_range: &[bool],
+    origin: [f32; 3],
+    sequence: u64,
+    params: &PrepareParams,
+) -> Result<Vec<[f32; 3]>> {
     let with_origin = params.compat == Compat::La3dm;
     // Counted before they are made: a fine free_resolution over long beams would not fit in memory.
     let expected: f64 = (0..hits.len())
@@ -274,17 +286,7 @@ pub fn prepare(scan: &Scan, sequence: u64, params: &PrepareParams, geometry: &Ge
             out.extend(free_samples(origin, hits.positions[i], params.free_resolution, with_origin));
         }
     });
-    let free = downsample(&PointCloud { positions: samples, ..Default::default() }, params.ds_resolution)?.positions;
-
-    Ok(PreparedScan {
-        sequence,
-        origin,
-        hits,
-        in_range,
-        free,
-        raw_positions: raw.positions,
-        dropped_non_finite: non_finite,
-    })
+    Ok(downsample(&PointCloud { positions: samples, ..Default::default() }, params.ds_resolution)?.positions)
 }
 
 #[cfg(test)]

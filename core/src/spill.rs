@@ -124,6 +124,11 @@ impl Spill {
         self.end
     }
 
+    /// Layer `layer`'s spilled blocks.
+    pub fn len(&self, layer: usize) -> usize {
+        self.index[layer].len()
+    }
+
     /// Whether layer `layer`'s block `key` is spilled.
     pub fn holds(&self, layer: usize, key: BlockKey) -> bool {
         self.index[layer].contains_key(&key)

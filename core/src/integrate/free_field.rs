@@ -26,10 +26,8 @@ const CHUNK: usize = 512;
 /// One scan's free evidence: per block with any, `∫ k` over its cells, in metres of beam.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FreeField {
-    /// Blocks in ascending key order.
-    pub keys: Vec<BlockKey>,
-    /// Block `b`'s cells are `values[b·n³..(b + 1)·n³]`, in the grid's cell order.
-    pub values: Vec<f32>,
+    /// Blocks in ascending key order, each with its cells in the grid's cell order.
+    pub blocks: Vec<(BlockKey, Vec<f32>)>,
     /// (block, beam) pairs evaluated.
     pub pairs: usize,
 }
@@ -141,18 +139,16 @@ impl FreeField {
             })
             .collect();
         blocks.par_sort_unstable_by_key(|b| b.0);
-        let cells = geometry.cells_per_block();
-        let mut field = FreeField { keys: Vec::with_capacity(blocks.len()), values: Vec::new(), pairs: pairs.len() };
-        field.values.reserve(blocks.len() * cells);
-        for (k, v) in blocks {
-            field.keys.push(k);
-            field.values.extend_from_slice(&v);
-        }
-        field
+        FreeField { blocks, pairs: pairs.len() }
     }
 
     pub fn is_empty(&self) -> bool {
-        self.keys.is_empty()
+        self.blocks.is_empty()
+    }
+
+    /// The blocks with evidence, ascending.
+    pub fn keys(&self) -> impl Iterator<Item = BlockKey> + '_ {
+        self.blocks.iter().map(|b| b.0)
     }
 
     /// Adds `value ×` the field to `channel` of `grid`, allocating the blocks
@@ -161,10 +157,9 @@ impl FreeField {
         if self.is_empty() {
             return;
         }
-        let slots: Vec<(u32, u32)> = self.keys.iter().map(|&k| (grid.slot_or_insert(k), channel as u32)).collect();
-        let cells = grid.cells_per_block();
+        let slots: Vec<(u32, u32)> = self.keys().map(|k| (grid.slot_or_insert(k), channel as u32)).collect();
         let planes = grid.planes_mut(&slots);
-        planes.into_par_iter().zip(self.values.par_chunks(cells)).for_each(|(plane, field)| {
+        planes.into_par_iter().zip(&self.blocks).for_each(|(plane, (_, field))| {
             for (s, &f) in plane.iter_mut().zip(field) {
                 *s += value * f;
             }
@@ -409,8 +404,8 @@ mod tests {
         out
     }
 
-    fn value_at(field: &FreeField, key: BlockKey, local: usize, cells: usize) -> f64 {
-        field.keys.binary_search(&key).map(|b| field.values[b * cells + local] as f64).unwrap_or(0.0)
+    fn value_at(field: &FreeField, key: BlockKey, local: usize) -> f64 {
+        field.blocks.binary_search_by_key(&key, |b| b.0).map(|b| field.blocks[b].1[local] as f64).unwrap_or(0.0)
     }
 
     #[test]
@@ -422,7 +417,6 @@ mod tests {
             (SparseKernel { sf2: 1.0, ell: 0.2 }, [0.35, 0.35, 0.05], [0.35, 0.35, 2.45]),
         ] {
             let field = FreeField::new(origin, &[end], &geometry, &kernel);
-            let cells = geometry.cells_per_block();
             // The free segment stops ell short of the return.
             let len = (0..3).map(|a| (end[a] - origin[a]).powi(2)).sum::<f32>().sqrt();
             let free_end: [f32; 3] =
@@ -431,11 +425,11 @@ mod tests {
             assert!(want.len() > 100);
             let mut worst: f64 = 0.0;
             for &(key, local, v) in &want {
-                worst = worst.max((value_at(&field, key, local, cells) - v).abs());
+                worst = worst.max((value_at(&field, key, local) - v).abs());
             }
             // No cell outside the brute force's has evidence.
-            let total: f64 = field.values.iter().map(|&v| v as f64).sum();
-            let covered: f64 = want.iter().map(|&(k, l, _)| value_at(&field, k, l, cells)).sum();
+            let total: f64 = field.blocks.iter().flat_map(|b| &b.1).map(|&v| v as f64).sum();
+            let covered: f64 = want.iter().map(|&(k, l, _)| value_at(&field, k, l)).sum();
             assert!((total - covered).abs() < 1e-6, "{total} vs {covered}");
             assert!(worst < 1e-4, "worst {worst}");
         }
@@ -456,9 +450,9 @@ mod tests {
             pool.install(|| FreeField::new([0.1, 0.2, 0.3], &ends, &geometry, &kernel))
         };
         let one = run(1);
-        assert!(one.keys.len() > 100);
-        let bits = |f: &FreeField| f.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert!(one.blocks.len() > 100);
+        let bits = |f: &FreeField| f.blocks.iter().flat_map(|b| &b.1).map(|v| v.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&one), bits(&run(2)));
-        assert_eq!(one.keys, run(3).keys);
+        assert!(one.keys().eq(run(3).keys()));
     }
 }

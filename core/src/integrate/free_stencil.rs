@@ -62,9 +62,9 @@ impl Stencil {
     }
 }
 
-/// Relative costs (measured on the synthetic world and SemanticKITTI): one
-/// cell of the exact integral, one trilinear sample, one lattice multiply-add
-/// (a row of the convolution vectorises).
+/// Rough relative costs, not tuned by measurement: one cell of the exact
+/// integral, one trilinear sample, one lattice multiply-add (a row of the
+/// convolution vectorises).
 const EXACT_CELL_COST: f64 = 8.0;
 const SAMPLE_COST: f64 = 8.0;
 const MAC_COST: f64 = 0.5;
