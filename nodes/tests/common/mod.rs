@@ -38,7 +38,11 @@ pub fn master_or_skip(test: &str) -> Option<MutexGuard<'static, ()>> {
     Some(SERIAL.lock().unwrap_or_else(|e| e.into_inner()))
 }
 
-/// A child process that is interrupted (SIGINT, as roslaunch does) when dropped.
+/// A child process that is interrupted (SIGINT, as roslaunch does) when
+/// dropped, and killed if it has not ended in time. The wait is longer than
+/// roslaunch's own escalation (15 s of SIGINT, then SIGTERM and SIGKILL): its
+/// nodes run in sessions of their own, so a roslaunch killed early leaves them
+/// serving stale topics to the next test, whose subscriber can then hang on one.
 pub struct Proc {
     pub child: Child,
 }
@@ -67,7 +71,7 @@ impl Drop for Proc {
         }
         let pid = self.child.id().to_string();
         let _ = Command::new("kill").args(["-INT", &pid]).status();
-        let deadline = Instant::now() + Duration::from_secs(5);
+        let deadline = Instant::now() + Duration::from_secs(30);
         while Instant::now() < deadline {
             if self.child.try_wait().ok().flatten().is_some() {
                 return;
@@ -138,7 +142,7 @@ impl<T: rosrust::Message> Latest<T> {
 /// What a display subscribed to a marker topic shows: every array received, added up.
 pub struct Markers {
     scene: Arc<Mutex<Scene>>,
-    _sub: rosrust::Subscriber,
+    sub: rosrust::Subscriber,
 }
 
 impl Markers {
@@ -146,7 +150,7 @@ impl Markers {
         let scene: Arc<Mutex<Scene>> = Arc::default();
         let s = scene.clone();
         let sub = rosrust::subscribe(topic, 100, move |m: MarkerArray| s.lock().unwrap().apply(&m)).expect("subscribe");
-        Markers { scene, _sub: sub }
+        Markers { scene, sub }
     }
 
     pub fn scene(&self) -> Scene {
@@ -155,6 +159,11 @@ impl Markers {
 
     pub fn cube_count(&self) -> usize {
         self.scene.lock().unwrap().cube_count()
+    }
+
+    /// Publishers of the topic this subscriber is connected to.
+    pub fn publishers(&self) -> Vec<String> {
+        self.sub.publisher_uris()
     }
 
     /// The scene once it shows cubes (panics after `timeout`).
@@ -182,6 +191,9 @@ pub fn settled_count(markers: &Markers, quiet: Duration, timeout: Duration) -> u
             return n;
         }
         std::thread::sleep(Duration::from_millis(100));
+    }
+    if last.0 == 0 {
+        eprintln!("settled_count: no markers in {timeout:?}; connected to {:?}", markers.publishers());
     }
     last.0
 }
