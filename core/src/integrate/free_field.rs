@@ -3,18 +3,20 @@
 //! segment runs from the sensor to `ell` short of its return, where the
 //! kernel would reach the return's own cell.
 //!
-//! A scan's beams are cut into (region, beam) pairs, a region being a cube of
-//! 16 cells a side (whole blocks; fewer, longer pieces per beam than blocks): the
-//! part of a beam that can reach a region is the segment clipped to the
-//! region's cell-centre box grown by `ell`. Pairs are grouped by region and
-//! each region sums its beams in beam order on one task, so the field is
-//! bit-identical for any thread count.
+//! Space is cut into regions, cubes of 16 cells a side (whole blocks), and
+//! each beam into (region, beam) pairs, one per region whose cells it
+//! passes, found by walking the beam from region to region. Every region
+//! within a kernel's reach of such a region gets a field: summed through the
+//! lattice (`free_stencil`) where a region near it is crowded, else beam by
+//! beam with the exact line integral of the beams passing around it. Each
+//! region's sums run in beam order on one task, so the field is bit-identical
+//! for any thread count.
 //! The field is computed once per scan and added, scaled, to every layer that
 //! asks for it (occupancy's free channel, the semantic free class).
 
 use rayon::prelude::*;
 
-use super::free_stencil::{add_by_stencil, Stencil};
+use super::free_stencil::{add_by_stencil, core_mass, shifted, Stencil};
 use super::line_kernel::LineKernel;
 use crate::geometry::{floor_i64, BlockCoord, BlockKey, Geometry};
 use crate::grid::LayerGrid;
@@ -26,9 +28,14 @@ const CHUNK: usize = 512;
 /// One scan's free evidence: per block with any, `∫ k` over its cells, in metres of beam.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FreeField {
-    /// Blocks in ascending key order, each with its cells in the grid's cell order.
-    pub blocks: Vec<(BlockKey, Vec<f32>)>,
-    /// (block, beam) pairs evaluated.
+    /// The cells of each region with evidence, `edge³` of them, x fastest.
+    regions: Vec<Vec<f32>>,
+    /// Blocks with evidence in ascending key order: region and first cell in it.
+    blocks: Vec<(BlockKey, u32, u32)>,
+    /// Cells per block axis, and per region axis.
+    n: usize,
+    edge: usize,
+    /// (region, beam) pairs: a beam through a region's cells.
     pub pairs: usize,
 }
 
@@ -43,11 +50,52 @@ fn pair_of(word: PairWord) -> (BlockKey, u32) {
     (BlockKey((word >> 32) as u64), word as u32)
 }
 
-/// A beam from the scan's origin: direction and length.
+/// The sorted (region, beam) pairs as runs of one region each.
+struct Runs<'p> {
+    pairs: &'p [PairWord],
+    /// Each run's region, ascending.
+    keys: Vec<BlockKey>,
+    /// Where each run starts in `pairs`, and the end.
+    starts: Vec<usize>,
+}
+
+impl<'p> Runs<'p> {
+    fn new(pairs: &'p [PairWord]) -> Runs<'p> {
+        let starts: Vec<usize> = (0..pairs.len())
+            .filter(|&i| i == 0 || pair_of(pairs[i]).0 != pair_of(pairs[i - 1]).0)
+            .chain([pairs.len()])
+            .collect();
+        let keys = starts[..starts.len() - 1].iter().map(|&i| pair_of(pairs[i]).0).collect();
+        Runs { pairs, keys, starts }
+    }
+
+    fn len(&self) -> usize {
+        self.keys.len()
+    }
+
+    fn find(&self, region: BlockCoord) -> Option<usize> {
+        self.keys.binary_search(&region.key()).ok()
+    }
+
+    /// The beam numbers of run `j`, ascending.
+    fn beams(&self, j: usize) -> impl ExactSizeIterator<Item = u32> + 'p {
+        self.pairs[self.starts[j]..self.starts[j + 1]].iter().map(|&w| pair_of(w).1)
+    }
+}
+
+/// A beam from the scan's origin: direction, its reciprocal (infinite on
+/// an axis the beam does not move along) and length.
 #[derive(Clone, Copy)]
 pub(super) struct Beam {
     pub(super) u: [f64; 3],
+    pub(super) inv: [f64; 3],
     pub(super) len: f64,
+}
+
+impl Beam {
+    pub(super) fn new(u: [f64; 3], len: f64) -> Beam {
+        Beam { u, inv: u.map(|v| 1.0 / v), len }
+    }
 }
 
 /// The lattice of regions: cubes of `edge` cells, region `r` spanning cells
@@ -61,7 +109,8 @@ pub(super) struct Regions {
     ell: f64,
 }
 
-/// Region edge the pieces aim for, in cells.
+/// Region edge the pieces aim for, in cells; every region edge (this, or a
+/// larger power-of-two block) is a multiple of it, as the convolution needs.
 const REGION_EDGE: i32 = 16;
 
 impl Regions {
@@ -75,16 +124,21 @@ impl Regions {
         r * self.edge + self.offset
     }
 
+    /// Region `r`'s cells on one axis.
+    fn cells(&self, r: i32) -> (f64, f64) {
+        let first = self.first_cell(r) as f64;
+        (first * self.res, (first + self.edge as f64) * self.res)
+    }
+
     /// Region `r`'s cell centres on one axis, grown by `ell`.
     fn slab(&self, r: i32) -> (f64, f64) {
         let first = self.first_cell(r) as f64;
         ((first + 0.5) * self.res - self.ell, (first + self.edge as f64 - 0.5) * self.res + self.ell)
     }
 
-    /// Regions whose grown slab may meet `[lo, hi]` on one axis.
-    fn range(&self, lo: f64, hi: f64) -> (i32, i32) {
-        let of = |x: f64| floor_i64(((x / self.res) - self.offset as f64) / self.edge as f64) as i32;
-        (of(lo - self.ell) - 1, of(hi + self.ell) + 1)
+    /// The region whose cells hold coordinate `x` on one axis.
+    fn of(&self, x: f64) -> i32 {
+        floor_i64(((x / self.res) - self.offset as f64) / self.edge as f64) as i32
     }
 }
 
@@ -99,7 +153,7 @@ impl FreeField {
                 let d: [f64; 3] = std::array::from_fn(|a| e[a] as f64 - o[a]);
                 let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
                 let free = len - kernel.ell;
-                Beam { u: d.map(|v| if free > 0.0 { v / len } else { 0.0 }), len: free.max(0.0) }
+                Beam::new(d.map(|v| if free > 0.0 { v / len } else { 0.0 }), free.max(0.0))
             })
             .collect();
         let mut pairs: Vec<PairWord> = beams
@@ -114,32 +168,87 @@ impl FreeField {
             })
             .collect();
         pairs.par_sort_unstable();
-        let starts: Vec<usize> = (0..pairs.len())
-            .filter(|&i| i == 0 || pair_of(pairs[i]).0 != pair_of(pairs[i - 1]).0)
-            .chain([pairs.len()])
-            .collect();
+        let runs = Runs::new(&pairs);
         let line = LineKernel::new(kernel);
         let stencil = Stencil::new(kernel, geometry.resolution());
         let edge = regions.edge as usize;
-        let mut blocks: Vec<(BlockKey, Vec<f32>)> = starts
-            .par_windows(2)
-            .flat_map_iter(|w| {
-                let region = pair_of(pairs[w[0]]).0.coord();
+        let near = stencil.neighbourhood(edge);
+        let beams_of = |j: usize| runs.beams(j).map(|b| &beams[b as usize]);
+        // Every region within a kernel's reach of a beam's cells, and whether
+        // it sums through the lattice: where a region near it is crowded.
+        let crowded: Vec<bool> = (0..runs.len()).map(|j| stencil.pays_off(runs.beams(j).len(), edge)).collect();
+        let mut targets: Vec<BlockKey> =
+            runs.keys.iter().flat_map(|k| near.iter().map(move |&d| shifted(k.coord(), d).key())).collect();
+        targets.par_sort_unstable();
+        targets.dedup();
+        let near_crowded = |c: BlockCoord| near.iter().any(|&d| runs.find(shifted(c, d)).is_some_and(|j| crowded[j]));
+        let by_lattice: Vec<bool> = targets.par_iter().map(|k| near_crowded(k.coord())).collect();
+        let lattice_near = |c: BlockCoord| {
+            near.iter().any(|&d| targets.binary_search(&shifted(c, d).key()).is_ok_and(|i| by_lattice[i]))
+        };
+        let masses: Vec<Option<Vec<f32>>> = (0..runs.len())
+            .into_par_iter()
+            .map(|j| {
+                let region = runs.keys[j].coord();
+                lattice_near(region).then(|| core_mass(region, o, beams_of(j), &regions, &stencil))
+            })
+            .collect();
+        let mass_of = |c: BlockCoord| runs.find(c).and_then(|j| masses[j].as_deref());
+        let values: Vec<(BlockCoord, Vec<f32>)> = (0..targets.len())
+            .into_par_iter()
+            .filter_map(|i| {
+                let region = targets[i].coord();
                 let mut values = vec![0f32; edge * edge * edge];
-                let run = &pairs[w[0]..w[1]];
-                let beams_of_run = run.iter().map(|&word| &beams[pair_of(word).1 as usize]);
-                if stencil.pays_off(run.len(), edge) {
-                    add_by_stencil(&mut values, region, o, beams_of_run, &regions, &stencil);
+                if by_lattice[i] {
+                    add_by_stencil(&mut values, region, mass_of, &regions, &stencil);
                 } else {
-                    for beam in beams_of_run {
-                        add_beam(&mut values, region, o, beam, &regions, &line);
+                    // The beams through the cells around it, in beam order.
+                    let mut numbers: Vec<u32> = near
+                        .iter()
+                        .filter_map(|&d| runs.find(shifted(region, d)))
+                        .flat_map(|j| runs.beams(j))
+                        .collect();
+                    numbers.sort_unstable();
+                    numbers.dedup();
+                    for b in numbers {
+                        add_beam(&mut values, region, o, &beams[b as usize], &regions, &line);
                     }
                 }
-                blocks_of_region(region, &values, &regions, geometry)
+                values.iter().any(|&v| v > 0.0).then_some((region, values))
+            })
+            .collect();
+        let n = geometry.cells_per_axis() as usize;
+        let mut blocks: Vec<(BlockKey, u32, u32)> = values
+            .par_iter()
+            .enumerate()
+            .flat_map_iter(|(i, (region, cells))| {
+                blocks_of_region(*region, cells, &regions, n).map(move |(key, first)| (key, i as u32, first as u32))
             })
             .collect();
         blocks.par_sort_unstable_by_key(|b| b.0);
-        FreeField { blocks, pairs: pairs.len() }
+        let regions = values.into_iter().map(|v| v.1).collect();
+        FreeField { regions, blocks, n, edge, pairs: pairs.len() }
+    }
+
+    /// Block `i`'s cells in the grid's cell order (z, y, x fastest), row by row.
+    fn rows(&self, i: usize) -> impl Iterator<Item = &[f32]> + '_ {
+        let (_, region, first) = self.blocks[i];
+        let (cells, n, edge) = (&self.regions[region as usize], self.n, self.edge);
+        (0..n * n).map(move |zy| {
+            let at = first as usize + (zy / n) * edge * edge + (zy % n) * edge;
+            &cells[at..at + n]
+        })
+    }
+
+    /// The field at cell `local` of block `key` (0 where it has none).
+    pub fn value(&self, key: BlockKey, local: usize) -> f32 {
+        let Ok(i) = self.blocks.binary_search_by_key(&key, |b| b.0) else { return 0.0 };
+        self.rows(i).nth(local / self.n).map_or(0.0, |row| row[local % self.n])
+    }
+
+    /// Every block's cells, in key order.
+    pub fn cells(&self) -> impl Iterator<Item = f32> + '_ {
+        (0..self.blocks.len()).flat_map(|i| self.rows(i).flatten().copied())
     }
 
     pub fn is_empty(&self) -> bool {
@@ -159,66 +268,65 @@ impl FreeField {
         }
         let slots: Vec<(u32, u32)> = self.keys().map(|k| (grid.slot_or_insert(k), channel as u32)).collect();
         let planes = grid.planes_mut(&slots);
-        planes.into_par_iter().zip(&self.blocks).for_each(|(plane, (_, field))| {
-            for (s, &f) in plane.iter_mut().zip(field) {
-                *s += value * f;
+        planes.into_par_iter().enumerate().for_each(|(i, plane)| {
+            for (out, row) in plane.chunks_exact_mut(self.n).zip(self.rows(i)) {
+                for (s, &f) in out.iter_mut().zip(row) {
+                    *s += value * f;
+                }
             }
         });
     }
 }
 
-/// Pairs of beam number `beam` with every region it can reach: those whose
-/// grown boxes ([`Regions::slab`]) it enters.
-///
-/// Per axis, the beam is inside region `r`'s grown slab over one interval of
-/// `t`, and these intervals come in order along the beam; a region is reached
-/// where its three intervals overlap. A sweep over the interval starts emits
-/// each region once, when its last interval opens.
+/// Pairs of beam number `beam` with every region whose cells it passes, in
+/// order along the beam: a walk from region to region, crossing next the
+/// region face the beam meets first. A region the beam meets only at an edge
+/// or corner may be listed; it gets nothing (`clip_to_cells` is empty).
 fn regions_of_beam(o: [f64; 3], beam: &Beam, number: u32, regions: &Regions, out: &mut Vec<PairWord>) {
     if !(beam.len > 0.0) {
         return;
     }
-    let mut events: Vec<(f64, f64, u8, i32)> = Vec::new();
+    let side = regions.edge as f64 * regions.res;
+    let mut r: [i32; 3] = std::array::from_fn(|a| regions.of(o[a]));
+    let mut next = [f64::INFINITY; 3];
+    let mut delta = [f64::INFINITY; 3];
+    let mut step = [0i32; 3];
     for a in 0..3 {
-        let (x0, x1) = (o[a], o[a] + beam.u[a] * beam.len);
-        let (first, last) = regions.range(x0.min(x1), x0.max(x1));
-        for r in first..=last {
-            if let Some((t_in, t_out)) = slab_interval(o[a], beam.u[a], beam.len, regions.slab(r)) {
-                events.push((t_in, t_out, a as u8, r));
-            }
+        if beam.u[a] != 0.0 {
+            let (lo, hi) = regions.cells(r[a]);
+            let face = if beam.u[a] > 0.0 { hi } else { lo };
+            next[a] = (face - o[a]) * beam.inv[a];
+            delta[a] = side * beam.inv[a].abs();
+            step[a] = if beam.u[a] > 0.0 { 1 } else { -1 };
         }
     }
-    events.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.2.cmp(&y.2)).then(x.3.cmp(&y.3)));
-    // Open intervals per axis: (end, region index).
-    let mut open: [Vec<(f64, i32)>; 3] = Default::default();
-    for &(t_in, t_out, axis, r) in &events {
-        for list in open.iter_mut() {
-            list.retain(|&(end, _)| end > t_in);
+    loop {
+        out.push(pair_word(BlockCoord(r).key(), number));
+        let a = if next[0] <= next[1] && next[0] <= next[2] {
+            0
+        } else if next[1] <= next[2] {
+            1
+        } else {
+            2
+        };
+        if next[a] >= beam.len {
+            return;
         }
-        let a = axis as usize;
-        let (o1, o2) = ((a + 1) % 3, (a + 2) % 3);
-        for &(_, r1) in &open[o1] {
-            for &(_, r2) in &open[o2] {
-                let mut c = [0i32; 3];
-                c[a] = r;
-                c[o1] = r1;
-                c[o2] = r2;
-                out.push(pair_word(BlockCoord(c).key(), number));
-            }
-        }
-        open[a].push((t_out, r));
+        r[a] += step[a];
+        next[a] += delta[a];
     }
 }
 
-/// Where along the beam (`x(t) = x0 + u·t`, `t ∈ [0, len]`) one axis lies in `slab`.
-fn slab_interval(x0: f64, u: f64, len: f64, (lo, hi): (f64, f64)) -> Option<(f64, f64)> {
+/// Where along the beam (`x(t) = x0 + u·t`, `t ∈ [0, len]`) one axis lies in
+/// `slab` (half-open: a beam on a boundary belongs to one side).
+fn slab_interval(x0: f64, u: f64, inv: f64, len: f64, (lo, hi): (f64, f64)) -> Option<(f64, f64)> {
     let (t_in, t_out) = if u == 0.0 {
-        if x0 < lo || x0 > hi {
+        if x0 < lo || x0 >= hi {
             return None;
         }
         (0.0, len)
     } else {
-        let (p, q) = ((lo - x0) / u, (hi - x0) / u);
+        let (p, q) = ((lo - x0) * inv, (hi - x0) * inv);
         (p.min(q).max(0.0), p.max(q).min(len))
     };
     (t_in < t_out).then_some((t_in, t_out))
@@ -228,42 +336,40 @@ fn slab_interval(x0: f64, u: f64, len: f64, (lo, hi): (f64, f64)) -> Option<(f64
 /// `r`'s grown box: outside it the beam is farther than `ell` from every cell
 /// centre of the region.
 pub(super) fn clip_to_region(o: [f64; 3], beam: &Beam, r: BlockCoord, regions: &Regions) -> Option<(f64, f64)> {
+    clip(o, beam, |a| regions.slab(r.0[a]))
+}
+
+/// The parameter range of the beam inside region `r`'s own cells.
+pub(super) fn clip_to_cells(o: [f64; 3], beam: &Beam, r: BlockCoord, regions: &Regions) -> Option<(f64, f64)> {
+    clip(o, beam, |a| regions.cells(r.0[a]))
+}
+
+/// The parameter range of the beam inside the box of the per-axis `slab`s.
+fn clip(o: [f64; 3], beam: &Beam, slab: impl Fn(usize) -> (f64, f64)) -> Option<(f64, f64)> {
     let (mut t0, mut t1) = (0.0f64, beam.len);
     for a in 0..3 {
-        let (lo, hi) = slab_interval(o[a], beam.u[a], beam.len, regions.slab(r.0[a]))?;
+        let (lo, hi) = slab_interval(o[a], beam.u[a], beam.inv[a], beam.len, slab(a))?;
         t0 = t0.max(lo);
         t1 = t1.min(hi);
     }
     (t0 < t1).then_some((t0, t1))
 }
 
-/// The blocks of a region's field that hold any evidence, with their cells in grid order.
-fn blocks_of_region(
+/// The blocks of a region's field that hold any evidence: key and first cell.
+fn blocks_of_region<'v>(
     region: BlockCoord,
-    values: &[f32],
+    values: &'v [f32],
     regions: &Regions,
-    geometry: &Geometry,
-) -> Vec<(BlockKey, Vec<f32>)> {
-    let (n, g, edge) = (geometry.cells_per_axis() as usize, regions.blocks, regions.edge as usize);
-    let mut out = Vec::new();
-    for bz in 0..g {
-        for by in 0..g {
-            for bx in 0..g {
-                let mut cells = Vec::with_capacity(n * n * n);
-                for z in 0..n {
-                    for y in 0..n {
-                        let at = (bz as usize * n + z) * edge * edge + (by as usize * n + y) * edge + bx as usize * n;
-                        cells.extend_from_slice(&values[at..at + n]);
-                    }
-                }
-                if cells.iter().any(|&v| v > 0.0) {
-                    let b = BlockCoord([region.0[0] * g + bx, region.0[1] * g + by, region.0[2] * g + bz]);
-                    out.push((b.key(), cells));
-                }
-            }
-        }
-    }
-    out
+    n: usize,
+) -> impl Iterator<Item = (BlockKey, usize)> + 'v {
+    let (g, edge) = (regions.blocks, regions.edge as usize);
+    let blocks = (0..g).flat_map(move |bz| (0..g).flat_map(move |by| (0..g).map(move |bx| [bx, by, bz])));
+    blocks.filter_map(move |b| {
+        let first = (b[2] as usize * edge * edge + b[1] as usize * edge + b[0] as usize) * n;
+        let rows = (0..n * n).map(|zy| first + (zy / n) * edge * edge + (zy % n) * edge);
+        let any = rows.into_iter().any(|at| values[at..at + n].iter().any(|&v| v > 0.0));
+        any.then(|| (BlockCoord(std::array::from_fn(|a| region.0[a] * g + b[a])).key(), first))
+    })
 }
 
 /// Largest block edge in cells (block_depth ≤ 8).
@@ -405,7 +511,7 @@ mod tests {
     }
 
     fn value_at(field: &FreeField, key: BlockKey, local: usize) -> f64 {
-        field.blocks.binary_search_by_key(&key, |b| b.0).map(|b| field.blocks[b].1[local] as f64).unwrap_or(0.0)
+        field.value(key, local) as f64
     }
 
     #[test]
@@ -428,7 +534,7 @@ mod tests {
                 worst = worst.max((value_at(&field, key, local) - v).abs());
             }
             // No cell outside the brute force's has evidence.
-            let total: f64 = field.blocks.iter().flat_map(|b| &b.1).map(|&v| v as f64).sum();
+            let total: f64 = field.cells().map(|v| v as f64).sum();
             let covered: f64 = want.iter().map(|&(k, l, _)| value_at(&field, k, l)).sum();
             assert!((total - covered).abs() < 1e-6, "{total} vs {covered}");
             assert!(worst < 1e-4, "worst {worst}");
@@ -450,8 +556,8 @@ mod tests {
             pool.install(|| FreeField::new([0.1, 0.2, 0.3], &ends, &geometry, &kernel))
         };
         let one = run(1);
-        assert!(one.blocks.len() > 100);
-        let bits = |f: &FreeField| f.blocks.iter().flat_map(|b| &b.1).map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert!(one.keys().count() > 100);
+        let bits = |f: &FreeField| f.cells().map(|v| v.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&one), bits(&run(2)));
         assert!(one.keys().eq(run(3).keys()));
     }
