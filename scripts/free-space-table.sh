@@ -3,12 +3,13 @@
 # map against the synthetic world's exact truth (static and with moving
 # objects) and against LA3DM's map.bt worlds, with ms per scan; then
 # SemanticKITTI 08 without labels and the multilayer step.
-# Usage: scripts/free-space-table.sh [OUT [PART...]]   (after cargo build --release)
+# Usage: scripts/free-space-table.sh [OUT [PART...]]   (after cargo build --release;
+# MLMAP names another mlmap binary)
 # PART: synthetic, la3dm, kitti (default all). Prints one line per row; the
 # JSON files stay in OUT (default out/free_space).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-M=target/release/mlmap
+M=${MLMAP:-target/release/mlmap}
 O=${1:-out/free_space}
 shift || true
 PARTS=${*:-synthetic la3dm kitti}
