@@ -292,7 +292,7 @@ fn regions_of_beam(o: [f64; 3], beam: &Beam, number: u32, regions: &Regions, out
     let mut delta = [f64::INFINITY; 3];
     let mut step = [0i32; 3];
     for a in 0..3 {
-        if beam.u[a] != 0.0 {
+        if beam.inv[a].is_finite() {
             let (lo, hi) = regions.cells(r[a]);
             let face = if beam.u[a] > 0.0 { hi } else { lo };
             next[a] = (face - o[a]) * beam.inv[a];
@@ -539,6 +539,37 @@ mod tests {
             assert!((total - covered).abs() < 1e-6, "{total} vs {covered}");
             assert!(worst < 1e-4, "worst {worst}");
         }
+    }
+
+    #[test]
+    fn the_walk_lists_every_region_a_beam_passes_once() {
+        let geometry = Geometry::new(0.1, 3).unwrap();
+        let regions = Regions::new(&geometry, 0.3);
+        let o = [0.37, -0.41, 1.2];
+        let mut listed = 0;
+        for i in 0..400 {
+            let (az, el) = (i as f64 * 0.0157, -0.6 + (i % 13) as f64 * 0.1);
+            let u = [az.cos() * el.cos(), az.sin() * el.cos(), el.sin()];
+            // Axis-aligned beams too, one of them along a region face.
+            let u = if i < 3 { std::array::from_fn(|a| if a == i { 1.0 } else { 0.0 }) } else { u };
+            let beam = Beam::new(u, 3.0 + (i % 7) as f64 * 2.5);
+            let mut out = Vec::new();
+            regions_of_beam(o, &beam, i as u32, &regions, &mut out);
+            let walked: std::collections::BTreeSet<BlockKey> = out.iter().map(|&w| pair_of(w).0).collect();
+            assert_eq!(walked.len(), out.len(), "a region listed twice");
+            for x in -12..=12 {
+                for y in -12..=12 {
+                    for z in -12..=12 {
+                        let r = BlockCoord([x, y, z]);
+                        if clip_to_cells(o, &beam, r, &regions).is_some() {
+                            assert!(walked.contains(&r.key()), "beam {i} passes {r:?} unlisted");
+                        }
+                    }
+                }
+            }
+            listed += out.len();
+        }
+        assert!(listed > 2000);
     }
 
     #[test]
