@@ -39,7 +39,7 @@ pub struct FreeField {
     pub pairs: usize,
 }
 
-/// A (block, beam) pair as one sortable word: the block key above the beam number.
+/// A (region, beam) pair as one sortable word: the region's key above the beam number.
 type PairWord = u128;
 
 fn pair_word(key: BlockKey, beam: u32) -> PairWord {
@@ -170,13 +170,13 @@ impl FreeField {
         pairs.par_sort_unstable();
         let runs = Runs::new(&pairs);
         let line = LineKernel::new(kernel);
-        let stencil = Stencil::new(kernel, geometry.resolution());
+        let stencil = Stencil::new(kernel, &regions);
         let edge = regions.edge as usize;
-        let near = stencil.neighbourhood(edge);
+        let near = stencil.neighbourhood();
         let beams_of = |j: usize| runs.beams(j).map(|b| &beams[b as usize]);
         // Every region within a kernel's reach of a beam's cells, and whether
         // it sums through the lattice: where a region near it is crowded.
-        let crowded: Vec<bool> = (0..runs.len()).map(|j| stencil.pays_off(runs.beams(j).len(), edge)).collect();
+        let crowded: Vec<bool> = (0..runs.len()).map(|j| stencil.pays_off(runs.beams(j).len())).collect();
         let mut targets: Vec<BlockKey> =
             runs.keys.iter().flat_map(|k| near.iter().map(move |&d| shifted(k.coord(), d).key())).collect();
         targets.par_sort_unstable();
@@ -194,7 +194,9 @@ impl FreeField {
             })
             .collect();
         let mass_of = |c: BlockCoord| runs.find(c).and_then(|j| masses[j].as_deref());
-        let values: Vec<(BlockCoord, Vec<f32>)> = (0..targets.len())
+        let n = geometry.cells_per_axis() as usize;
+        // Each region with evidence: its cells and its blocks with any (key, first cell).
+        let fields: Vec<(Vec<f32>, Vec<(BlockKey, usize)>)> = (0..targets.len())
             .into_par_iter()
             .filter_map(|i| {
                 let region = targets[i].coord();
@@ -214,30 +216,25 @@ impl FreeField {
                         add_beam(&mut values, region, o, &beams[b as usize], &regions, &line);
                     }
                 }
-                values.iter().any(|&v| v > 0.0).then_some((region, values))
+                let blocks: Vec<(BlockKey, usize)> = blocks_of_region(region, &values, &regions, n).collect();
+                (!blocks.is_empty()).then_some((values, blocks))
             })
             .collect();
-        let n = geometry.cells_per_axis() as usize;
-        let mut blocks: Vec<(BlockKey, u32, u32)> = values
-            .par_iter()
+        let mut blocks: Vec<(BlockKey, u32, u32)> = fields
+            .iter()
             .enumerate()
-            .flat_map_iter(|(i, (region, cells))| {
-                blocks_of_region(*region, cells, &regions, n).map(move |(key, first)| (key, i as u32, first as u32))
-            })
+            .flat_map(|(i, (_, blocks))| blocks.iter().map(move |&(key, first)| (key, i as u32, first as u32)))
             .collect();
         blocks.par_sort_unstable_by_key(|b| b.0);
-        let regions = values.into_iter().map(|v| v.1).collect();
+        let regions = fields.into_iter().map(|f| f.0).collect();
         FreeField { regions, blocks, n, edge, pairs: pairs.len() }
     }
 
     /// Block `i`'s cells in the grid's cell order (z, y, x fastest), row by row.
     fn rows(&self, i: usize) -> impl Iterator<Item = &[f32]> + '_ {
         let (_, region, first) = self.blocks[i];
-        let (cells, n, edge) = (&self.regions[region as usize], self.n, self.edge);
-        (0..n * n).map(move |zy| {
-            let at = first as usize + (zy / n) * edge * edge + (zy % n) * edge;
-            &cells[at..at + n]
-        })
+        let (cells, n) = (&self.regions[region as usize], self.n);
+        row_starts(first as usize, n, self.edge).map(move |at| &cells[at..at + n])
     }
 
     /// The field at cell `local` of block `key` (0 where it has none).
@@ -366,10 +363,15 @@ fn blocks_of_region<'v>(
     let blocks = (0..g).flat_map(move |bz| (0..g).flat_map(move |by| (0..g).map(move |bx| [bx, by, bz])));
     blocks.filter_map(move |b| {
         let first = (b[2] as usize * edge * edge + b[1] as usize * edge + b[0] as usize) * n;
-        let rows = (0..n * n).map(|zy| first + (zy / n) * edge * edge + (zy % n) * edge);
-        let any = rows.into_iter().any(|at| values[at..at + n].iter().any(|&v| v > 0.0));
+        let any = row_starts(first, n, edge).any(|at| values[at..at + n].iter().any(|&v| v > 0.0));
         any.then(|| (BlockCoord(std::array::from_fn(|a| region.0[a] * g + b[a])).key(), first))
     })
+}
+
+/// Where the rows (z, y; x fastest) of a block of `n` cells a side whose
+/// first cell is at `first` start in a region's cells, `edge` a side.
+fn row_starts(first: usize, n: usize, edge: usize) -> impl Iterator<Item = usize> {
+    (0..n * n).map(move |zy| first + (zy / n) * edge * edge + (zy % n) * edge)
 }
 
 /// Largest block edge in cells (block_depth ≤ 8).

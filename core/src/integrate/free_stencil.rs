@@ -16,6 +16,8 @@ use crate::kernel::SparseKernel;
 /// within reach, the nonzero weights of consecutive x offsets. Lines with
 /// the same weights (the kernel is radial) form a class, convolved once.
 pub(super) struct Stencil {
+    /// Cells per region axis.
+    edge: usize,
     /// Largest offset with a weight, per axis: the lattice's margin.
     radius: usize,
     /// Cells the kernel reaches, per axis.
@@ -23,6 +25,8 @@ pub(super) struct Stencil {
     /// Whether the stencil takes off the trilinear deposit's smoothing.
     sharpen: bool,
     classes: Vec<LineClass>,
+    /// The shifts of the regions whose cells' mass a region's lattice gathers.
+    near: Vec<[i32; 3]>,
 }
 
 /// The (y, z) offsets of lines that share their x weights, which start at x offset `first`.
@@ -33,7 +37,8 @@ struct LineClass {
 }
 
 impl Stencil {
-    pub(super) fn new(kernel: &SparseKernel, res: f64) -> Stencil {
+    pub(super) fn new(kernel: &SparseKernel, regions: &Regions) -> Stencil {
+        let (res, edge) = (regions.res, regions.edge as usize);
         let reach = (kernel.ell / res).ceil() as i32;
         let k = |o: [i32; 3]| kernel.value(((o[0] * o[0] + o[1] * o[1] + o[2] * o[2]) as f64).sqrt() * res);
         // Interpolated deposits read the kernel interpolated, which on average
@@ -68,29 +73,24 @@ impl Stencil {
                 }
             }
         }
-        Stencil { radius: radius as usize, reach: reach as usize, sharpen, classes }
+        // A region's own cells and those within `radius + 1` points; as
+        // `radius + 1 ≥ ell / res`, also every region whose cells a beam
+        // passing within `ell` of the region's cells can cross.
+        let k = (radius as usize + 1).div_ceil(edge) as i32;
+        let near = (-k..=k).flat_map(|z| (-k..=k).flat_map(move |y| (-k..=k).map(move |x| [x, y, z]))).collect();
+        Stencil { edge, radius: radius as usize, reach: reach as usize, sharpen, classes, near }
     }
 
-    /// The shifts of the regions whose cells' mass the lattice of a region of
-    /// `edge` cells gathers (its own and those within `radius + 1` points).
-    /// As `radius + 1 ≥ ell / res`, they are also every region whose cells a
-    /// beam passing within `ell` of the region's cells can cross.
-    pub(super) fn neighbourhood(&self, edge: usize) -> Vec<[i32; 3]> {
-        let k = (self.radius + 1).div_ceil(edge) as i32;
-        let mut out = Vec::new();
-        for z in -k..=k {
-            for y in -k..=k {
-                for x in -k..=k {
-                    out.push([x, y, z]);
-                }
-            }
-        }
-        out
+    /// The shifts of the regions whose cells' mass a region's lattice
+    /// gathers, which are also every region a beam near the region passes.
+    pub(super) fn neighbourhood(&self) -> &[[i32; 3]] {
+        &self.near
     }
 
-    /// Whether `beams` crossing a region of `edge³` cells cost less here than
-    /// one by one (a beam reaches about `edge·π·(ell/res)²` cells of it).
-    pub(super) fn pays_off(&self, beams: usize, edge: usize) -> bool {
+    /// Whether `beams` crossing a region cost less here than one by one (a
+    /// beam reaches about `edge·π·(ell/res)²` cells of it).
+    pub(super) fn pays_off(&self, beams: usize) -> bool {
+        let edge = self.edge;
         let tube = std::f64::consts::PI * (self.reach as f64).powi(2);
         let exact = beams as f64 * edge as f64 * tube * EXACT_CELL_COST;
         let samples = beams as f64 * edge as f64 * self.sample_cost();
@@ -111,6 +111,12 @@ impl Stencil {
     }
 }
 
+/// Lattice points per axis of a region's core mass: its cells and one point
+/// of spill on either side.
+fn core_points(edge: usize) -> usize {
+    edge + 2
+}
+
 /// Rough relative costs, not tuned by measurement: one cell of the exact
 /// integral, one deposited weight, one lattice multiply-add (a row of the
 /// convolution vectorises).
@@ -129,7 +135,7 @@ pub(super) fn core_mass<'b>(
     regions: &Regions,
     stencil: &Stencil,
 ) -> Vec<f32> {
-    let n = regions.edge as usize + 2;
+    let n = core_points(regions.edge as usize);
     let res = regions.res;
     let inv_res = 1.0 / res;
     let base: [f64; 3] = std::array::from_fn(|a| (regions.first_cell(region.0[a]) - 1) as f64 + 0.5);
@@ -157,10 +163,10 @@ pub(super) fn add_by_stencil<'m>(
     stencil: &Stencil,
 ) {
     let (edge, r) = (regions.edge as usize, stencil.radius);
-    let (m, n) = (edge + 2 * r, edge + 2);
+    let (m, n) = (edge + 2 * r, core_points(edge));
     let mut lattice = vec![0f32; m * m * m];
     // Neighbour `d` has core point `i` at lattice point `i − 1 + d·edge + r` per axis.
-    for d in stencil.neighbourhood(edge) {
+    for &d in stencil.neighbourhood() {
         let Some(mass) = mass_of(shifted(region, d)) else { continue };
         let shift: [i64; 3] = std::array::from_fn(|a| d[a] as i64 * edge as i64 + r as i64 - 1);
         let span: [(usize, usize); 3] = std::array::from_fn(|a| {
@@ -255,7 +261,7 @@ fn deposit_on_planes(mass: &mut [f32], n: usize, p0: [f64; 3], p1: [f64; 3], bea
     put(mass, at(first, 0.5 * (first_end - lo_a)), first_end - lo_a);
     let mut g = [lo_b + (first as f32 + 1.0 - lo_a) * sb, lo_c + (first as f32 + 1.0 - lo_a) * sc];
     for p in first + 1..last {
-        deposit_bilinear(mass, p * sa, g.map(|v| v.max(0.0).min(top)), metres, [sb_, sc_], n - 2);
+        put(mass, (p * sa, g.map(|v| v.max(0.0).min(top))), 1.0);
         g = [g[0] + sb, g[1] + sc];
     }
     let last_start = last as f32 - 0.5;
@@ -362,20 +368,19 @@ mod tests {
             for b in &beams {
                 add_beam(&mut exact, region, o, b, &regions, &line);
             }
-            let stencil = Stencil::new(&kernel, res);
-            assert!(stencil.pays_off(beams.len(), edge) && !stencil.pays_off(1, edge));
+            let stencil = Stencil::new(&kernel, &regions);
+            assert!(stencil.pays_off(beams.len()) && !stencil.pays_off(1));
             let mut lattice = vec![0f32; edge * edge * edge];
             let masses: std::collections::HashMap<[i32; 3], Vec<f32>> = stencil
-                .neighbourhood(edge)
-                .into_iter()
-                .map(|d| (d, core_mass(shifted(region, d), o, beams.iter(), &regions, &stencil)))
+                .neighbourhood()
+                .iter()
+                .map(|&d| (d, core_mass(shifted(region, d), o, beams.iter(), &regions, &stencil)))
                 .collect();
             add_by_stencil(&mut lattice, region, |c| masses.get(&c.0).map(|m| &m[..]), &regions, &stencil);
             let peak = exact.iter().cloned().fold(0.0, f32::max);
             let total: f64 = exact.iter().map(|&v| v as f64).sum();
             let worst = exact.iter().zip(&lattice).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
             let diff: f64 = exact.iter().zip(&lattice).map(|(a, b)| (a - b).abs() as f64).sum();
-            eprintln!("res {res} ell {ell}: worst {:.4} of peak, L1 {:.4}", worst / peak, diff / total);
             assert!(peak > 1.0);
             assert!(worst < 0.06 * peak, "worst {worst} of {peak}");
             assert!(diff < 0.04 * total, "L1 {diff} of {total}");
