@@ -162,8 +162,8 @@ pub fn write_to(map: &Map, out: &mut dyn Write) -> std::io::Result<()> {
         let mut keys = g.sorted_keys();
         if let Some(s) = spill {
             keys.extend(s.keys(i));
+            keys.sort_unstable();
         }
-        keys.sort_unstable();
         for key in keys {
             block.clear();
             block.extend_from_slice(&key.0.to_le_bytes());

@@ -315,7 +315,7 @@ impl LayerGrid {
             .collect()
     }
 
-    /// Blocks in insertion order.
+    /// Blocks in slot order (insertion order until a block is removed).
     pub fn iter(&self) -> impl Iterator<Item = (BlockKey, BlockStats<'_>)> {
         self.keys.iter().enumerate().map(move |(s, &k)| (k, self.stats_of_slot(s as u32)))
     }
@@ -353,7 +353,7 @@ impl LayerGrid {
 
 impl Clone for LayerGrid {
     fn clone(&self) -> Self {
-        // Same slot order as the original (insertion order).
+        // Same slot order as the original.
         let mut copy = LayerGrid::new(self.channels, self.cells_per_block);
         for (key, src) in self.iter() {
             let slot = copy.slot_or_insert(key);

@@ -331,9 +331,6 @@ impl Map {
     /// Folds an already prepared scan into the layers that can use it (see
     /// [`Layer::skips`]); a scan no layer can use is an error. On error the map is unchanged.
     pub fn insert_prepared(&mut self, prepared: &PreparedScan) -> Result<InsertReport> {
-        if self.spill.is_some() {
-            self.keep_near(prepared.origin.map(f64::from))?;
-        }
         let compat = self.params.compat();
         let skipped = self.skipped_layers(prepared);
         if skipped.iter().all(Option::is_some) {
@@ -352,6 +349,10 @@ impl Map {
             if s.is_none() {
                 l.check(prepared, compat)?;
             }
+        }
+        // After the checks, so a refused scan leaves RAM and spill as they were.
+        if self.spill.is_some() {
+            self.keep_near(prepared.origin.map(f64::from))?;
         }
         let mut report = InsertReport {
             sequence: prepared.sequence,
@@ -679,7 +680,6 @@ impl Map {
         Ok(())
     }
 
-    /// Parts for saving: parameters, layers, grids, scan count.
     /// The layers' grids, in update order, for moving blocks in and out of RAM (`bounded`).
     pub(crate) fn grids_mut(&mut self) -> &mut [LayerGrid] {
         &mut self.grids
@@ -698,6 +698,7 @@ impl Map {
         self.spill.as_ref()
     }
 
+    /// Parts for saving: parameters, layers, grids, scan count.
     pub fn parts(&self) -> (&MapParams, &[Box<dyn Layer>], &[LayerGrid], u64) {
         (&self.params, &self.layers, &self.grids, self.scans)
     }
