@@ -50,6 +50,9 @@ fn pair_of(word: PairWord) -> (BlockKey, u32) {
     (BlockKey((word >> 32) as u64), word as u32)
 }
 
+/// A region's cells and its blocks with evidence (key, first cell).
+type RegionField = (Vec<f32>, Vec<(BlockKey, usize)>);
+
 /// The sorted (region, beam) pairs as runs of one region each.
 struct Runs<'p> {
     pairs: &'p [PairWord],
@@ -196,7 +199,7 @@ impl FreeField {
         let mass_of = |c: BlockCoord| runs.find(c).and_then(|j| masses[j].as_deref());
         let n = geometry.cells_per_axis() as usize;
         // Each region with evidence: its cells and its blocks with any (key, first cell).
-        let fields: Vec<(Vec<f32>, Vec<(BlockKey, usize)>)> = (0..targets.len())
+        let fields: Vec<RegionField> = (0..targets.len())
             .into_par_iter()
             .filter_map(|i| {
                 let region = targets[i].coord();
