@@ -39,37 +39,83 @@ pub struct FreeField {
     pub pairs: usize,
 }
 
-/// A (region, beam) pair as one sortable word: the region's key above the beam number.
-type PairWord = u128;
-
-fn pair_word(key: BlockKey, beam: u32) -> PairWord {
-    (key.0 as u128) << 32 | beam as u128
-}
-
-fn pair_of(word: PairWord) -> (BlockKey, u32) {
-    (BlockKey((word >> 32) as u64), word as u32)
-}
+/// A (region, beam) pair: a beam through a region's cells.
+type Pair = (BlockCoord, u32);
 
 /// A region's cells and its blocks with evidence (key, first cell).
 type RegionField = (Vec<f32>, Vec<(BlockKey, usize)>);
 
-/// The sorted (region, beam) pairs as runs of one region each.
-struct Runs<'p> {
-    pairs: &'p [PairWord],
+/// The (region, beam) pairs grouped into runs of one region each, regions
+/// ascending and each run's beams in beam order.
+struct Runs {
     /// Each run's region, ascending.
     keys: Vec<BlockKey>,
-    /// Where each run starts in `pairs`, and the end.
+    /// Where each run starts in `beams`, and the end.
     starts: Vec<usize>,
+    beams: Vec<u32>,
 }
 
-impl<'p> Runs<'p> {
-    fn new(pairs: &'p [PairWord]) -> Runs<'p> {
-        let starts: Vec<usize> = (0..pairs.len())
-            .filter(|&i| i == 0 || pair_of(pairs[i]).0 != pair_of(pairs[i - 1]).0)
-            .chain([pairs.len()])
-            .collect();
-        let keys = starts[..starts.len() - 1].iter().map(|&i| pair_of(pairs[i]).0).collect();
-        Runs { pairs, keys, starts }
+/// Most counting-sort bins per pair before a comparison sort is the cheaper.
+const BINS_PER_PAIR: usize = 4;
+
+impl Runs {
+    /// Groups `pairs`, listed in beam order. A counting sort over the box of
+    /// regions the scan reaches keeps that order within each region; a scan
+    /// whose box is large for its pairs is sorted by comparison instead.
+    fn new(pairs: &[Pair]) -> Runs {
+        let mut lo = [i32::MAX; 3];
+        let mut hi = [i32::MIN; 3];
+        for (r, _) in pairs {
+            for a in 0..3 {
+                lo[a] = lo[a].min(r.0[a]);
+                hi[a] = hi[a].max(r.0[a]);
+            }
+        }
+        let dims: [usize; 3] = std::array::from_fn(|a| (hi[a] as i64 - lo[a] as i64 + 1).max(0) as usize);
+        match dims.iter().try_fold(1usize, |b, &d| b.checked_mul(d)) {
+            Some(bins) if bins <= BINS_PER_PAIR * pairs.len() + 4096 => Runs::counted(pairs, lo, dims),
+            _ => Runs::compared(pairs),
+        }
+    }
+
+    /// The counting sort, over the regions `lo + [0, dims)`, which hold every pair's.
+    fn counted(pairs: &[Pair], lo: [i32; 3], dims: [usize; 3]) -> Runs {
+        // Bins in (x, y, z) order, z fastest: the order of block keys.
+        let bin = |r: BlockCoord| {
+            let d: [usize; 3] = std::array::from_fn(|a| (r.0[a] - lo[a]) as usize);
+            (d[0] * dims[1] + d[1]) * dims[2] + d[2]
+        };
+        let mut next = vec![0usize; dims.iter().product()];
+        for &(r, _) in pairs {
+            next[bin(r)] += 1;
+        }
+        // Counts become each bin's first slot.
+        let (mut keys, mut starts, mut at) = (Vec::new(), Vec::new(), 0);
+        for (b, count) in next.iter_mut().enumerate() {
+            if *count > 0 {
+                let d = [b / (dims[1] * dims[2]), b / dims[2] % dims[1], b % dims[2]];
+                keys.push(BlockCoord(std::array::from_fn(|a| lo[a] + d[a] as i32)).key());
+                starts.push(at);
+            }
+            (*count, at) = (at, at + *count);
+        }
+        starts.push(at);
+        let mut beams = vec![0u32; pairs.len()];
+        for &(r, beam) in pairs {
+            let slot = &mut next[bin(r)];
+            beams[*slot] = beam;
+            *slot += 1;
+        }
+        Runs { keys, starts, beams }
+    }
+
+    fn compared(pairs: &[Pair]) -> Runs {
+        let mut sorted: Vec<(BlockKey, u32)> = pairs.iter().map(|&(r, b)| (r.key(), b)).collect();
+        sorted.par_sort_unstable();
+        let starts: Vec<usize> =
+            (0..sorted.len()).filter(|&i| i == 0 || sorted[i].0 != sorted[i - 1].0).chain([sorted.len()]).collect();
+        let keys = starts[..starts.len() - 1].iter().map(|&i| sorted[i].0).collect();
+        Runs { keys, starts, beams: sorted.into_iter().map(|p| p.1).collect() }
     }
 
     fn len(&self) -> usize {
@@ -81,8 +127,8 @@ impl<'p> Runs<'p> {
     }
 
     /// The beam numbers of run `j`, ascending.
-    fn beams(&self, j: usize) -> impl ExactSizeIterator<Item = u32> + 'p {
-        self.pairs[self.starts[j]..self.starts[j + 1]].iter().map(|&w| pair_of(w).1)
+    fn beams(&self, j: usize) -> impl ExactSizeIterator<Item = u32> + '_ {
+        self.beams[self.starts[j]..self.starts[j + 1]].iter().copied()
     }
 }
 
@@ -159,7 +205,7 @@ impl FreeField {
                 Beam::new(d.map(|v| if free > 0.0 { v / len } else { 0.0 }), free.max(0.0))
             })
             .collect();
-        let mut pairs: Vec<PairWord> = beams
+        let pairs: Vec<Pair> = beams
             .par_chunks(CHUNK)
             .enumerate()
             .flat_map_iter(|(c, chunk)| {
@@ -170,7 +216,6 @@ impl FreeField {
                 out
             })
             .collect();
-        pairs.par_sort_unstable();
         let runs = Runs::new(&pairs);
         let line = LineKernel::new(kernel);
         let stencil = Stencil::new(kernel, &regions);
@@ -270,11 +315,25 @@ impl FreeField {
         let planes = grid.planes_mut(&slots);
         planes.into_par_iter().enumerate().for_each(|(i, plane)| {
             for (out, row) in plane.chunks_exact_mut(self.n).zip(self.rows(i)) {
-                for (s, &f) in out.iter_mut().zip(row) {
-                    *s += value * f;
-                }
+                add_scaled(out, row, value);
             }
         });
+    }
+}
+
+/// `out += value × row`, eight cells at a time: a loop of fixed width
+/// vectorises where one of a block row's runtime width does not.
+fn add_scaled(out: &mut [f32], row: &[f32], value: f32) {
+    let mut outs = out.chunks_exact_mut(8);
+    let mut rows = row.chunks_exact(8);
+    for (o, r) in outs.by_ref().zip(rows.by_ref()) {
+        let (o, r): (&mut [f32; 8], &[f32; 8]) = (o.try_into().expect("eight"), r.try_into().expect("eight"));
+        for (s, &f) in o.iter_mut().zip(r) {
+            *s += value * f;
+        }
+    }
+    for (s, &f) in outs.into_remainder().iter_mut().zip(rows.remainder()) {
+        *s += value * f;
     }
 }
 
@@ -282,7 +341,7 @@ impl FreeField {
 /// order along the beam: a walk from region to region, crossing next the
 /// region face the beam meets first. A region the beam meets only at an edge
 /// or corner may be listed; it gets nothing (`clip_to_cells` is empty).
-fn regions_of_beam(o: [f64; 3], beam: &Beam, number: u32, regions: &Regions, out: &mut Vec<PairWord>) {
+fn regions_of_beam(o: [f64; 3], beam: &Beam, number: u32, regions: &Regions, out: &mut Vec<Pair>) {
     if !(beam.len > 0.0) {
         return;
     }
@@ -301,7 +360,7 @@ fn regions_of_beam(o: [f64; 3], beam: &Beam, number: u32, regions: &Regions, out
         }
     }
     loop {
-        out.push(pair_word(BlockCoord(r).key(), number));
+        out.push((BlockCoord(r), number));
         let a = if next[0] <= next[1] && next[0] <= next[2] {
             0
         } else if next[1] <= next[2] {
@@ -374,7 +433,7 @@ fn blocks_of_region<'v>(
 /// Where the rows (z, y; x fastest) of a block of `n` cells a side whose
 /// first cell is at `first` start in a region's cells, `edge` a side.
 fn row_starts(first: usize, n: usize, edge: usize) -> impl Iterator<Item = usize> {
-    (0..n * n).map(move |zy| first + (zy / n) * edge * edge + (zy % n) * edge)
+    (0..n).flat_map(move |z| (0..n).map(move |y| first + z * edge * edge + y * edge))
 }
 
 /// Largest block edge in cells (block_depth ≤ 8).
@@ -560,7 +619,7 @@ mod tests {
             let beam = Beam::new(u, 3.0 + (i % 7) as f64 * 2.5);
             let mut out = Vec::new();
             regions_of_beam(o, &beam, i as u32, &regions, &mut out);
-            let walked: std::collections::BTreeSet<BlockKey> = out.iter().map(|&w| pair_of(w).0).collect();
+            let walked: std::collections::BTreeSet<BlockKey> = out.iter().map(|p| p.0.key()).collect();
             assert_eq!(walked.len(), out.len(), "a region listed twice");
             for x in -12..=12 {
                 for y in -12..=12 {
@@ -575,6 +634,27 @@ mod tests {
             listed += out.len();
         }
         assert!(listed > 2000);
+    }
+
+    #[test]
+    fn both_sorts_group_pairs_alike() {
+        let geometry = Geometry::new(0.1, 3).unwrap();
+        let regions = Regions::new(&geometry, 0.3);
+        let mut pairs = Vec::new();
+        for i in 0..300u32 {
+            let a = i as f64 * 0.021;
+            let beam = Beam::new([a.cos() * 0.9, a.sin() * 0.9, 0.3f64.sin()], 4.0 + (i % 11) as f64 * 3.0);
+            regions_of_beam([0.2, -0.7, 0.4], &beam, i, &regions, &mut pairs);
+        }
+        let fields = |r: &Runs| (r.keys.clone(), r.starts.clone(), r.beams.clone());
+        let counted = Runs::new(&pairs);
+        assert!(counted.len() > 50);
+        assert_eq!(fields(&counted), fields(&Runs::compared(&pairs)));
+        // A pair far off makes the box too large to count over.
+        pairs.push((BlockCoord([5000, 0, -5000]), 300));
+        let far = Runs::new(&pairs);
+        assert_eq!(far.len(), counted.len() + 1);
+        assert_eq!(fields(&far), fields(&Runs::compared(&pairs)));
     }
 
     #[test]

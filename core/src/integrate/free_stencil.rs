@@ -272,7 +272,8 @@ fn deposit_on_planes(mass: &mut [f32], n: usize, p0: [f64; 3], p1: [f64; 3], bea
 /// most `max` as a floor) of the plane starting at `base`, split bilinearly.
 #[inline(always)]
 fn deposit_bilinear(mass: &mut [f32], base: usize, g: [f32; 2], w: f32, stride: [usize; 2], max: usize) {
-    let i = g.map(|v| (v as usize).min(max));
+    // An i32 truncation is a single instruction where a usize one is several.
+    let i = g.map(|v| (v as i32).min(max as i32) as usize);
     let f = [g[0] - i[0] as f32, g[1] - i[1] as f32];
     let at = base + i[0] * stride[0] + i[1] * stride[1];
     let (w0, w1) = (w * (1.0 - f[0]), w * f[0]);
@@ -286,46 +287,36 @@ fn deposit_bilinear(mass: &mut [f32], base: usize, g: [f32; 2], w: f32, stride: 
 /// of 16 cells (`free_field::REGION_EDGE`).
 const LANES: usize = 16;
 
-/// `values[c] += Σ_offsets k(offset) · lattice[c + r + offset]`: per output
-/// row and 16 columns, each class's lattice rows are summed and convolved
-/// along x once, in registers; lattice rows without mass are skipped.
+/// `values[c] += Σ_offsets k(offset) · lattice[c + r + offset]`, from the
+/// mass side: each lattice row with mass is convolved along x once per class
+/// (16 columns in registers) and added to the output rows the class's lines
+/// carry it to. Most lattice rows of a region hold no mass, and cost one test.
 fn convolve(values: &mut [f32], lattice: &[f32], edge: usize, r: usize, m: usize, stencil: &Stencil) {
-    let has_mass: Vec<bool> = lattice.chunks_exact(m).map(|row| row.iter().any(|&v| v != 0.0)).collect();
-    let width = 2 * r + 1;
-    let mut sum = vec![0f32; LANES + width - 1];
-    for z in 0..edge {
-        for y in 0..edge {
-            let out = &mut values[(z * edge + y) * edge..][..edge];
+    let (edge_i, r_i) = (edge as i32, r as i32);
+    let rows = (0..m).flat_map(|z| (0..m).map(move |y| (z as i32 - r_i, y as i32 - r_i)));
+    for ((lz, ly), row) in rows.zip(lattice.chunks_exact(m)) {
+        // Mass is never negative, so a row's bits OR to zero only where it is all +0.
+        if row.iter().fold(0u32, |bits, v| bits | v.to_bits()) == 0 {
+            continue;
+        }
+        for class in &stencil.classes {
+            let from = (class.first + r_i) as usize;
             for x0 in (0..edge).step_by(LANES) {
                 let mut acc = [0f32; LANES];
-                for class in &stencil.classes {
-                    let mut any = false;
-                    for [oy, oz] in &class.lines {
-                        let row = (z as i32 + r as i32 + oz) as usize * m + (y as i32 + r as i32 + oy) as usize;
-                        if !has_mass[row] {
-                            continue;
-                        }
-                        let src = &lattice[row * m + x0..][..sum.len()];
-                        if any {
-                            sum.iter_mut().zip(src).for_each(|(s, &v)| *s += v);
-                        } else {
-                            sum.copy_from_slice(src);
-                            any = true;
-                        }
-                    }
-                    if !any {
-                        continue;
-                    }
-                    let from = (class.first + r as i32) as usize;
-                    for (j, &k) in (from..).zip(&class.weights) {
-                        let s: &[f32; LANES] = sum[j..j + LANES].try_into().expect("LANES values");
-                        for (a, &v) in acc.iter_mut().zip(s) {
-                            *a += k * v;
-                        }
+                for (j, &k) in (from..).zip(&class.weights) {
+                    let s: &[f32; LANES] = row[x0 + j..][..LANES].try_into().expect("LANES values");
+                    for (a, &v) in acc.iter_mut().zip(s) {
+                        *a += k * v;
                     }
                 }
-                for (o, a) in out[x0..x0 + LANES].iter_mut().zip(acc) {
-                    *o += a;
+                for &[oy, oz] in &class.lines {
+                    let (z, y) = (lz - oz, ly - oy);
+                    if (0..edge_i).contains(&z) && (0..edge_i).contains(&y) {
+                        let out = &mut values[(z as usize * edge + y as usize) * edge + x0..][..LANES];
+                        for (o, &a) in out.iter_mut().zip(&acc) {
+                            *o += a;
+                        }
+                    }
                 }
             }
         }
