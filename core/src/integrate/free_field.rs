@@ -264,7 +264,7 @@ impl FreeField {
                         add_beam(&mut values, region, o, &beams[b as usize], &regions, &line);
                     }
                 }
-                let blocks: Vec<(BlockKey, usize)> = blocks_of_region(region, &values, &regions, n).collect();
+                let blocks = blocks_of_region(region, &values, &regions, n);
                 (!blocks.is_empty()).then_some((values, blocks))
             })
             .collect();
@@ -415,19 +415,50 @@ fn clip(o: [f64; 3], beam: &Beam, slab: impl Fn(usize) -> (f64, f64)) -> Option<
 }
 
 /// The blocks of a region's field that hold any evidence: key and first cell.
-fn blocks_of_region<'v>(
-    region: BlockCoord,
-    values: &'v [f32],
-    regions: &Regions,
-    n: usize,
-) -> impl Iterator<Item = (BlockKey, usize)> + 'v {
-    let (g, edge) = (regions.blocks, regions.edge as usize);
+fn blocks_of_region(region: BlockCoord, values: &[f32], regions: &Regions, n: usize) -> Vec<(BlockKey, usize)> {
+    let (g, edge) = (regions.blocks as usize, regions.edge as usize);
+    // Per row of blocks (bz, by), lane by lane over its rows: whether a cell is
+    // positive, in one pass in memory order and in fixed-width loops that vectorise.
+    let mut any = vec![false; g * g * g];
+    let mut lanes = vec![0u32; g * edge];
+    let mut rows = values.chunks_exact(edge);
+    for bz in 0..g {
+        lanes.fill(0);
+        for _ in 0..n {
+            for lane in lanes.chunks_exact_mut(edge) {
+                for row in rows.by_ref().take(n) {
+                    or_positive(lane, row);
+                }
+            }
+        }
+        for (by, lane) in lanes.chunks_exact(edge).enumerate() {
+            for (bx, cells) in lane.chunks_exact(n).enumerate() {
+                any[(bz * g + by) * g + bx] = cells.iter().any(|&l| l != 0);
+            }
+        }
+    }
     let blocks = (0..g).flat_map(move |bz| (0..g).flat_map(move |by| (0..g).map(move |bx| [bx, by, bz])));
-    blocks.filter_map(move |b| {
-        let first = (b[2] as usize * edge * edge + b[1] as usize * edge + b[0] as usize) * n;
-        let any = row_starts(first, n, edge).any(|at| values[at..at + n].iter().any(|&v| v > 0.0));
-        any.then(|| (BlockCoord(std::array::from_fn(|a| region.0[a] * g + b[a])).key(), first))
-    })
+    blocks
+        .zip(any)
+        .filter(|&(_, any)| any)
+        .map(|(b, _)| {
+            let first = (b[2] * edge * edge + b[1] * edge + b[0]) * n;
+            (BlockCoord(std::array::from_fn(|a| region.0[a] * g as i32 + b[a] as i32)).key(), first)
+        })
+        .collect()
+}
+
+/// `lane[i] |= row[i] > 0` for finite floats, which are positive exactly
+/// where their bits are as an i32; sixteen at a time.
+fn or_positive(lane: &mut [u32], row: &[f32]) {
+    let positive = |l: &mut u32, v: &f32| *l |= u32::from(v.to_bits() as i32 > 0);
+    let mut lanes = lane.chunks_exact_mut(16);
+    let mut rows = row.chunks_exact(16);
+    for (l, r) in lanes.by_ref().zip(rows.by_ref()) {
+        let (l, r): (&mut [u32; 16], &[f32; 16]) = (l.try_into().expect("16"), r.try_into().expect("16"));
+        l.iter_mut().zip(r).for_each(|(l, v)| positive(l, v));
+    }
+    lanes.into_remainder().iter_mut().zip(rows.remainder()).for_each(|(l, v)| positive(l, v));
 }
 
 /// Where the rows (z, y; x fastest) of a block of `n` cells a side whose
