@@ -44,7 +44,7 @@ fn load_error(bytes: &[u8]) -> String {
 
 #[test]
 fn crafted_headers_are_errors_naming_what_is_wrong() {
-    let good = mlmap_core::file::to_bytes(&map());
+    let good = mlmap_core::file::to_bytes(&map()).unwrap();
     let (header, blocks) = split(&good);
     assert!(mlmap::setup::load_map_from_bytes(&join(&good, &header, &blocks)).is_ok(), "the rebuilt file loads");
     let with = |edit: &dyn Fn(&mut Value)| {
@@ -97,13 +97,13 @@ fn a_hundred_thousand_classes_are_refused_before_mapping() {
 #[test]
 fn map_files_round_trip_and_any_damage_is_an_error() {
     let map = map();
-    let bytes = mlmap_core::file::to_bytes(&map);
+    let bytes = mlmap_core::file::to_bytes(&map).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("toy.mlmap");
     mlmap::setup::save_map(&map, &path).unwrap();
     assert!(std::fs::read(&path).unwrap() == bytes, "save writes to_bytes");
     let back = mlmap::setup::load_map(&path).unwrap();
-    assert!(mlmap_core::file::to_bytes(&back) == bytes, "load gives the saved map");
+    assert!(mlmap_core::file::to_bytes(&back).unwrap() == bytes, "load gives the saved map");
     assert_eq!(back.scans(), 1);
 
     for cut in 0..bytes.len() {
@@ -132,6 +132,6 @@ fn saving_reserves_what_is_stored_not_the_dense_size() {
         (0..100).map(|i| [3.0 + (i % 10) as f32 * 0.1, 3.0 + (i / 10) as f32 * 0.1, 3.0]).collect();
     let labels = Some(vec![1; points.len()]);
     map.insert(&Scan { points, labels, origin: [3.5, 3.5, 4.0], ..Default::default() }).unwrap();
-    let bytes = mlmap_core::file::to_bytes(&map);
+    let bytes = mlmap_core::file::to_bytes(&map).unwrap();
     assert!(bytes.capacity() <= 2 * bytes.len(), "{} bytes reserved for {}", bytes.capacity(), bytes.len());
 }

@@ -20,12 +20,12 @@ fn toy_map() -> mlmap::core::Map {
 #[test]
 fn labels_at_or_above_num_class_are_rejected_without_touching_the_map() {
     let mut map = toy_map();
-    let before = file::to_bytes(&map);
+    let before = file::to_bytes(&map).unwrap();
     let mut scan = Scan::in_map_frame(vec![[1.0, 1.0, 0.2], [1.1, 1.0, 0.2]], [0.0, 0.0, 0.5]);
     scan.labels = Some(vec![1, 14]);
     let err = map.insert(&scan).unwrap_err().to_string();
     assert!(err.contains("label 14") && err.contains("num_class 14") && err.contains("scan 3"), "{err}");
-    assert_eq!(file::to_bytes(&map), before);
+    assert_eq!(file::to_bytes(&map).unwrap(), before);
 }
 
 #[test]
@@ -39,7 +39,7 @@ fn la3dm_mode_ignores_out_of_range_labels_as_the_original() {
 #[test]
 fn empty_scans_are_skipped_and_all_nan_scans_are_errors() {
     let mut map = toy_map();
-    let before = file::to_bytes(&map);
+    let before = file::to_bytes(&map).unwrap();
     let mut empty = Scan::in_map_frame(Vec::new(), [0.0; 3]);
     empty.labels = Some(Vec::new());
     let r = map.insert(&empty).unwrap();
@@ -58,12 +58,12 @@ fn empty_scans_are_skipped_and_all_nan_scans_are_errors() {
 fn coordinates_outside_the_key_range_are_an_error() {
     // Without a range limit (in exact mode returns beyond max_range are simply dropped).
     let mut map = map_dataset(&synthetic(&["max_range=-1"]));
-    let before = file::to_bytes(&map);
+    let before = file::to_bytes(&map).unwrap();
     let mut scan = Scan::in_map_frame(vec![[1.0, 1.0, 0.2], [1.0e6, 0.0, 0.0]], [0.0; 3]);
     scan.labels = Some(vec![1, 1]);
     let err = map.insert(&scan).unwrap_err().to_string();
     assert!(err.contains("outside the key range"), "{err}");
-    assert_eq!(file::to_bytes(&map), before);
+    assert_eq!(file::to_bytes(&map).unwrap(), before);
 }
 
 #[test]

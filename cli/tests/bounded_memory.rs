@@ -55,7 +55,10 @@ fn a_bounded_map_saves_the_unbounded_maps_bytes_and_holds_less() {
         assert!(most * 2 < most_unbounded, "dense {dense}: at most {most} blocks in RAM against {most_unbounded}");
         let path = dir.path().join("bounded.mlmap");
         mlmap::setup::save_map(&bounded, &path).unwrap();
-        assert!(std::fs::read(&path).unwrap() == file::to_bytes(&unbounded), "dense {dense}: saved maps differ");
+        assert!(
+            std::fs::read(&path).unwrap() == file::to_bytes(&unbounded).unwrap(),
+            "dense {dense}: saved maps differ"
+        );
         // Queries see spilled blocks: the middle of the street is far from both ends.
         let middle = scans[12].origin;
         let at = |m: &Map| m.value_at([middle[0], middle[1], middle[2] - 1.0]).unwrap();
@@ -66,7 +69,7 @@ fn a_bounded_map_saves_the_unbounded_maps_bytes_and_holds_less() {
         assert_eq!(at(&mlmap::setup::load_map(&path).unwrap()), at(&unbounded));
         // A reset forgets the spilled blocks too.
         bounded.reset();
-        assert!(file::to_bytes(&bounded) == file::to_bytes(&mlmap::setup::new_map(&cfg).unwrap()));
+        assert!(file::to_bytes(&bounded).unwrap() == file::to_bytes(&mlmap::setup::new_map(&cfg).unwrap()).unwrap());
     }
 }
 

@@ -65,5 +65,5 @@ fn same_seed_gives_byte_identical_maps_with_any_thread_count() {
     assert!(one == run(1), "two runs with the same seed differ");
     let dir = tempfile::tempdir().unwrap();
     let other = mlmap_cli::demo::run(dir.path(), &["scan_num=5".into(), "seed=99".into()]).unwrap();
-    assert!(file::to_bytes(&other.map) != one, "the seed has no effect");
+    assert!(file::to_bytes(&other.map).unwrap() != one, "the seed has no effect");
 }

@@ -15,7 +15,11 @@ fn toy(sets: &[&str]) -> mlmap::config::RawConfig {
 
 /// The map's bytes after mapping `cfg` with `threads` workers.
 fn mapped_with(threads: usize, cfg: &mlmap::config::RawConfig) -> Vec<u8> {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| file::to_bytes(&map_dataset(cfg)))
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| file::to_bytes(&map_dataset(cfg)).unwrap())
 }
 
 #[test]
@@ -25,7 +29,7 @@ fn save_then_load_is_lossless() {
     let path = dir.path().join("toy.mlmap");
     mlmap::setup::save_map(&map, &path).unwrap();
     let back = mlmap::setup::load_map(&path).unwrap();
-    assert_eq!(file::to_bytes(&back), file::to_bytes(&map));
+    assert_eq!(file::to_bytes(&back).unwrap(), file::to_bytes(&map).unwrap());
     assert_eq!(back.value_at([3.05, 0.05, 0.05]).unwrap(), map.value_at([3.05, 0.05, 0.05]).unwrap());
 }
 
@@ -45,7 +49,7 @@ fn a_loaded_map_continues_exactly_where_it_stopped() {
     for i in 2..source.len() {
         resumed.insert(&source.scan(i).unwrap()).unwrap();
     }
-    assert_eq!(file::to_bytes(&resumed), file::to_bytes(&straight));
+    assert_eq!(file::to_bytes(&resumed).unwrap(), file::to_bytes(&straight).unwrap());
 }
 
 #[test]
@@ -70,7 +74,7 @@ fn semantickitti_maps_are_bit_identical_for_any_thread_count() {
 #[test]
 fn damaged_files_are_clear_errors() {
     let map = map_dataset(&toy(&["scan_num=2"]));
-    let bytes = file::to_bytes(&map);
+    let bytes = file::to_bytes(&map).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("truncated", bytes[..bytes.len() / 2].to_vec(), "checksum"),

@@ -198,11 +198,11 @@ pub fn decode_block(grid: &mut LayerGrid, key: BlockKey, bytes: &[u8]) -> Result
     read_block(&mut r, grid, slot, "spilled block")
 }
 
-/// Serialises a map to bytes.
-pub fn to_bytes(map: &Map) -> Vec<u8> {
+/// Serialises a map to bytes (an error only where a bounded map's spill file cannot be read).
+pub fn to_bytes(map: &Map) -> Result<Vec<u8>> {
     let mut out = Vec::new();
-    write_to(map, &mut out).expect("writing to memory does not fail");
-    out
+    write_to(map, &mut out).map_err(io_err(Path::new("<map in memory>")))?;
+    Ok(out)
 }
 
 /// Writes a map atomically: a temporary file in the same folder, fsync, rename.

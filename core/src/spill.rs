@@ -8,7 +8,7 @@
 //! is left behind if the process dies.
 
 use std::fs::File;
-use std::io::{Read, Seek, SeekFrom, Write};
+use std::os::unix::fs::FileExt;
 use std::path::Path;
 
 use rustc_hash::FxHashMap;
@@ -141,11 +141,11 @@ impl Spill {
 
     /// Stores an encoded block (or drops it).
     pub(crate) fn put(&mut self, layer: usize, key: BlockKey, bytes: &[u8]) -> Result<()> {
-        let Some(file) = self.file.as_mut() else {
+        let Some(file) = self.file.as_ref() else {
             self.dropped += 1;
             return Ok(());
         };
-        file.seek(SeekFrom::Start(self.end)).and_then(|_| file.write_all(bytes)).map_err(spill_error)?;
+        file.write_all_at(bytes, self.end).map_err(spill_error)?;
         self.index[layer].insert(key, Record { offset: self.end, len: bytes.len() as u32 });
         self.tiles.entry(tile_of(key)).or_default().push((layer as u16, key));
         self.end += bytes.len() as u64;
@@ -154,16 +154,18 @@ impl Spill {
 
     /// Reads a spilled block's bytes.
     pub fn read(&self, layer: usize, key: BlockKey) -> Result<Option<Vec<u8>>> {
-        let (Some(record), Some(mut file)) = (self.index[layer].get(&key), self.file.as_ref()) else {
+        let (Some(record), Some(file)) = (self.index[layer].get(&key), self.file.as_ref()) else {
             return Ok(None);
         };
+        // Positional reads: queries may read the spill from several threads at once.
         let mut bytes = vec![0u8; record.len as usize];
-        file.seek(SeekFrom::Start(record.offset)).and_then(|_| file.read_exact(&mut bytes)).map_err(spill_error)?;
+        file.read_exact_at(&mut bytes, record.offset).map_err(spill_error)?;
         Ok(Some(bytes))
     }
 
     /// Removes and returns the spilled blocks whose centre lies within the
-    /// radius of `center`, per layer, in key order.
+    /// radius of `center`, per layer, in key order. Every block is read before
+    /// any leaves the spill, so a failed read leaves the spill as it was.
     pub(crate) fn take_near(
         &mut self,
         center: [f64; 3],
@@ -172,29 +174,36 @@ impl Spill {
         let span = (self.radius / (geometry.block_size() * TILE as f64)).ceil() as i32 + 1;
         let home = geometry.cell_of(center).map(|c| geometry.locate(c).0.key())?;
         let t = tile_of(home);
-        let mut near = Vec::new();
-        for x in t[0] - span..=t[0] + span {
-            for y in t[1] - span..=t[1] + span {
-                for z in t[2] - span..=t[2] + span {
-                    let Some(list) = self.tiles.get_mut(&[x, y, z]) else { continue };
-                    list.retain(|&(layer, key)| {
-                        let inside = within(geometry, key, center, self.radius);
-                        if inside {
-                            near.push((layer as usize, key));
-                        }
-                        !inside
-                    });
-                }
-            }
-        }
+        let tiles: Vec<[i32; 3]> = (t[0] - span..=t[0] + span)
+            .flat_map(|x| {
+                (t[1] - span..=t[1] + span).flat_map(move |y| (t[2] - span..=t[2] + span).map(move |z| [x, y, z]))
+            })
+            .filter(|tile| self.tiles.contains_key(tile))
+            .collect();
+        let mut near: Vec<(usize, BlockKey)> = tiles
+            .iter()
+            .flat_map(|tile| &self.tiles[tile])
+            .filter(|&&(_, key)| within(geometry, key, center, self.radius))
+            .map(|&(layer, key)| (layer as usize, key))
+            .collect();
         near.sort_unstable();
         let mut out = Vec::with_capacity(near.len());
         for (layer, key) in near {
-            let bytes = self.read(layer, key)?.expect("indexed block");
-            self.index[layer].remove(&key);
+            let bytes = self
+                .read(layer, key)?
+                .ok_or_else(|| spill_error(std::io::Error::other("a tile lists a block the index lacks")))?;
             out.push((layer, key, bytes));
         }
-        self.tiles.retain(|_, l| !l.is_empty());
+        for (layer, key, _) in &out {
+            self.index[*layer].remove(key);
+        }
+        for tile in tiles {
+            let Some(list) = self.tiles.get_mut(&tile) else { continue };
+            list.retain(|&(_, key)| !within(geometry, key, center, self.radius));
+            if list.is_empty() {
+                self.tiles.remove(&tile);
+            }
+        }
         Ok(out)
     }
 }
