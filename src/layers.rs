@@ -236,17 +236,32 @@ fn class_list(v: &Value, what: &str) -> Result<Vec<u32>> {
         .collect()
 }
 
+/// Certainty below which a `coupling: confidence` source counts for nothing,
+/// unless `certainty_floor` says otherwise (set on validation worlds; docs/benchmarks.md).
+pub const CERTAINTY_FLOOR: f64 = 0.5;
+
 fn coupling(m: &serde_yaml_ng::Mapping) -> Result<Coupling> {
-    match m.get("coupling").and_then(Value::as_str) {
-        None | Some("sample") => Ok(Coupling::Sample),
-        Some("expected") => Ok(Coupling::Expected),
-        Some(other) => fail!("coupling `{other}`: expected `sample` or `expected`"),
+    let coupling = match m.get("coupling").and_then(Value::as_str) {
+        None | Some("sample") => Coupling::Sample,
+        Some("expected") => Coupling::Expected,
+        Some("confidence") => {
+            let floor = match m.get("certainty_floor") {
+                None => CERTAINTY_FLOOR,
+                Some(v) => v.as_f64().ok_or_else(|| config_error!("`certainty_floor` must be a number"))?,
+            };
+            Coupling::Confidence { floor: floor as f32 }
+        }
+        Some(other) => fail!("coupling `{other}`: expected `sample`, `expected` or `confidence`"),
+    };
+    if m.contains_key("certainty_floor") && !matches!(coupling, Coupling::Confidence { .. }) {
+        fail!("`certainty_floor` applies to `coupling: confidence` only");
     }
+    Ok(coupling)
 }
 
 /// One entry of a traversability layer's `sources`: `network`, or a mapping
-/// `{source: semantic, layer, label_set | traversable + untraversable, coupling}`
-/// or `{source: gaussian, layer, low, high, coupling}`.
+/// `{source: semantic, layer, label_set | traversable + untraversable, coupling[, certainty_floor]}`
+/// or `{source: gaussian, layer, low, high, coupling[, certainty_floor]}`.
 fn parse_source(v: &Value, cfg: &RawConfig, layer: &str) -> Result<Source> {
     if v.as_str() == Some("network") {
         return Ok(Source::Network);
@@ -258,8 +273,8 @@ fn parse_source(v: &Value, cfg: &RawConfig, layer: &str) -> Result<Source> {
         .ok_or_else(|| config_error!("layer `{layer}`: a source needs `source:`"))?;
     let allowed: &[&str] = match kind {
         "network" => &["source"],
-        "semantic" => &["source", "layer", "label_set", "traversable", "untraversable", "coupling"],
-        "gaussian" => &["source", "layer", "low", "high", "coupling"],
+        "semantic" => &["source", "layer", "label_set", "traversable", "untraversable", "coupling", "certainty_floor"],
+        "gaussian" => &["source", "layer", "low", "high", "coupling", "certainty_floor"],
         other => fail!("layer `{layer}`: unknown source `{other}` (known: network, semantic, gaussian)"),
     };
     for k in m.keys() {

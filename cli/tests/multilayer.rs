@@ -140,7 +140,7 @@ fn sampled_coupling_depends_on_the_seed_only() {
         scan.labels = Some((0..200).map(|i| if i % 2 == 0 { 1 } else { 2 }).collect());
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| m.insert(&scan).unwrap());
-        mlmap::core::file::to_bytes(&m)
+        mlmap::core::file::to_bytes(&m).unwrap()
     };
     assert_eq!(run(1, 1), run(1, 2));
     assert_ne!(run(1, 1), run(2, 1));
@@ -194,4 +194,92 @@ fn a_gaussian_layer_feeds_traversability_through_its_interval_probability() {
     let slippery = map.layer_value_at("friction_traversability", [0.15, 0.15, 2.05]).unwrap().unwrap();
     assert!(grippy.p.unwrap() > 0.95, "{grippy:?}");
     assert!(slippery.p.unwrap() < 0.05, "{slippery:?}");
+}
+
+/// Network-only traversability beside network + semantic with `coupling`.
+fn confidence_map(coupling: Coupling) -> Map {
+    let semantic = SemanticLayer::new(
+        "semantic",
+        SemanticParams { num_class: 4, prior: 0.001, class_names: vec![] },
+        Compat::Exact,
+    )
+    .unwrap();
+    let source =
+        Source::Semantic { layer: "semantic".into(), traversable: vec![1], untraversable: vec![2, 3], coupling };
+    let coupled = TraversabilityParams { prior_a: 0.001, prior_b: 0.001, sources: vec![Source::Network, source] };
+    let network = TraversabilityParams { prior_a: 0.001, prior_b: 0.001, sources: vec![Source::Network] };
+    let layers: Vec<Box<dyn Layer>> = vec![
+        Box::new(semantic),
+        Box::new(TraversabilityLayer::new("traversability", network, Compat::Exact).unwrap()),
+        Box::new(TraversabilityLayer::new("semantic_traversability", coupled, Compat::Exact).unwrap()),
+    ];
+    Map::new(params(Compat::Exact), layers).unwrap()
+}
+
+#[test]
+fn confidence_coupling_weighs_the_semantics_by_their_certainty() {
+    let road = [0.15, 0.15, 0.05];
+    let value = |map: &Map, layer: &str| map.layer_value_at(layer, road).unwrap().unwrap().p.unwrap();
+    let coupling = Coupling::Confidence { floor: 0.6 };
+    // Certain semantics (every road point labelled road) overrule the network's 30 % errors.
+    let mut sure = confidence_map(coupling);
+    for _ in 0..3 {
+        sure.insert(&road_and_wall()).unwrap();
+    }
+    let mut full = confidence_map(Coupling::Expected);
+    for _ in 0..3 {
+        full.insert(&road_and_wall()).unwrap();
+    }
+    let (coupled, network) = (value(&sure, "semantic_traversability"), value(&sure, "traversability"));
+    assert!(coupled > network + 0.05, "coupled {coupled}, network {network}");
+    // ... at nearly full weight: as the expected coupling, within the prior's share of the mass.
+    assert!((coupled - value(&full, "semantic_traversability")).abs() < 1e-3);
+    // Split semantics (every road point twice, once labelled road and once
+    // wall: winning mass 0.5, below the floor) add nothing: the coupled layer
+    // is the network's.
+    let mut split = confidence_map(coupling);
+    let mut pts = patch(100, 0.0);
+    pts.extend(patch(100, 0.0));
+    let mut scan = Scan::in_map_frame(pts, [0.0, 0.0, 1.0]);
+    scan.labels = Some((0..200).map(|i| 1 + (i / 100) as u32).collect());
+    scan.set_field(TRAVERSABILITY, Some((0..200).map(|i| if i % 10 < 3 { 0.0 } else { 1.0 }).collect()));
+    for _ in 0..3 {
+        split.insert(&scan).unwrap();
+    }
+    assert_eq!(value(&split, "semantic_traversability"), value(&split, "traversability"));
+    // The expected coupling takes the same split semantics at full weight.
+    let mut expected = confidence_map(Coupling::Expected);
+    for _ in 0..3 {
+        expected.insert(&scan).unwrap();
+    }
+    assert_ne!(value(&expected, "semantic_traversability"), value(&expected, "traversability"));
+}
+
+#[test]
+fn confidence_weights_rise_from_the_floor_to_one() {
+    let c = Coupling::Confidence { floor: 0.6 };
+    assert_eq!((c.weight(0.5), c.weight(0.6), c.weight(0.8), c.weight(1.0)), (0.0, 0.0, 0.5, 1.0));
+    assert_eq!((Coupling::Sample.weight(0.1), Coupling::Expected.weight(0.1)), (1.0, 1.0));
+}
+
+#[test]
+fn confidence_coupling_is_configured_with_a_floor_and_checked() {
+    let cfg = |source: &str, compat: &str| {
+        let mut c = mlmap::config::RawConfig::default();
+        let text = format!(
+            "resolution: 0.1\nnum_class: 4\ncompat: {compat}\nlayers:\n  - type: semantic\n  - type: traversability\n    sources:\n      - network\n      - {source}\n"
+        );
+        c.load_str(&text, "test.yaml").unwrap();
+        mlmap::setup::new_map(&c)
+    };
+    let classes = "source: semantic, traversable: [1], untraversable: [2, 3]";
+    let map = cfg(&format!("{{{classes}, coupling: confidence, certainty_floor: 0.7}}"), "exact").unwrap();
+    let (layer, _) = map.layer("traversability").unwrap();
+    let floor = layer.params()["sources"][1]["coupling"]["confidence"]["floor"].as_f64().unwrap();
+    assert!((floor - 0.7).abs() < 1e-6, "{}", layer.params());
+    let error = |source: String, compat: &str| cfg(&source, compat).err().expect("refused").to_string();
+    assert!(error(format!("{{{classes}, certainty_floor: 0.7}}"), "exact").contains("certainty_floor"));
+    assert!(error(format!("{{{classes}, coupling: confidence, certainty_floor: 1.0}}"), "exact").contains("[0, 1)"));
+    assert!(error(format!("{{{classes}, coupling: confidence}}"), "la3dm").contains("compat: exact"));
+    assert!(error(format!("{{{classes}, coupling: sure}}"), "exact").contains("confidence"));
 }

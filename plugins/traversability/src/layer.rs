@@ -5,7 +5,7 @@ use mlmap_core::{
     TRAVERSABILITY,
 };
 
-use crate::params::{Source, TraversabilityParams};
+use crate::params::{Coupling, Source, TraversabilityParams};
 use crate::update::fold;
 
 /// Beta traversability layer.
@@ -18,6 +18,17 @@ pub struct TraversabilityLayer {
 impl TraversabilityLayer {
     pub fn new(name: &str, params: TraversabilityParams, compat: Compat) -> Result<Self> {
         params.validate().map_err(|r| MapError::layer(name, r))?;
+        let confidence = params.sources.iter().any(|s| {
+            matches!(
+                s,
+                Source::Semantic { coupling: Coupling::Confidence { .. }, .. }
+                    | Source::Gaussian { coupling: Coupling::Confidence { .. }, .. }
+            )
+        });
+        if confidence && compat == Compat::La3dm {
+            // The original's sequence binarises pseudo-labels by majority per voxel: no weights.
+            return Err(MapError::layer(name, "coupling `confidence` needs `compat: exact`"));
+        }
         Ok(TraversabilityLayer { name: name.to_string(), params, compat })
     }
 

@@ -6,13 +6,14 @@
 //! - `semantic`: Algorithm 1 — the Dirichlet of the point's cell in a semantic
 //!   layer is reduced to Beta(Σ traversable α, Σ untraversable α); its mode is
 //!   the probability of a Bernoulli pseudo-measurement, drawn from a seeded
-//!   counter-based RNG (`coupling: sample`) or used as a soft measurement
-//!   (`coupling: expected`);
+//!   counter-based RNG (`coupling: sample`), used as a soft measurement
+//!   (`coupling: expected`), or as one weighted by the posterior's certainty
+//!   (`coupling: confidence`, [`Coupling::Confidence`]);
 //! - `gaussian`: the probability that a Gaussian layer's field lies in
 //!   `[low, high]`, sampled or expected the same way.
 //!
-//! Every source adds one measurement per training point:
-//! `α += k·Σ y`, `β += k·Σ (1 − y)`.
+//! Every source adds one measurement per training point (a confidence-coupled
+//! one `w ∈ [0, 1]` of one): `α += k·Σ w·y`, `β += k·Σ w·(1 − y)`.
 //!
 //! ```
 //! use mlmap_core::{Compat, Layer};

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 /// How a posterior-derived probability becomes a measurement.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Coupling {
     /// A Bernoulli draw from a seeded RNG (the paper).
@@ -11,6 +11,23 @@ pub enum Coupling {
     Sample,
     /// The probability itself, as a soft measurement (no sampling noise).
     Expected,
+    /// The probability as a soft measurement that counts `w` times, `w` the
+    /// source's certainty `m` above `floor`: `w = clamp((m − floor) / (1 − floor), 0, 1)`.
+    /// For a semantic source `m` is the Dirichlet mass of the winning group
+    /// (traversable or untraversable classes) over all classes; for a
+    /// Gaussian one `max(p, 1 − p)`. A semantic posterior split between
+    /// groups, as a weak segmentation head leaves it, adds little. `exact` only.
+    Confidence { floor: f32 },
+}
+
+impl Coupling {
+    /// How many measurements one of certainty `m` counts for.
+    pub fn weight(self, m: f32) -> f32 {
+        match self {
+            Coupling::Confidence { floor } => ((m - floor) / (1.0 - floor)).clamp(0.0, 1.0),
+            Coupling::Sample | Coupling::Expected => 1.0,
+        }
+    }
 }
 
 /// One source of traversability evidence.
@@ -54,6 +71,13 @@ impl TraversabilityParams {
                     return Err(format!("gaussian source interval [{low}, {high}] is empty"));
                 }
                 _ => {}
+            }
+            if let Source::Semantic { coupling: Coupling::Confidence { floor }, .. }
+            | Source::Gaussian { coupling: Coupling::Confidence { floor }, .. } = s
+            {
+                if !(0.0..1.0).contains(floor) {
+                    return Err(format!("certainty_floor {floor} must be in [0, 1)"));
+                }
             }
         }
         Ok(())

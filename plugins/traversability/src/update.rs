@@ -19,8 +19,9 @@ use crate::params::{Coupling, Source};
 use crate::pseudo::{beta_mode, measurement, semantic_beta};
 
 /// Probability of "traversable" that a posterior-reading source gives from a
-/// cell's statistics in `view`'s layer, if the cell is usable.
-fn source_probability(source: &Source, view: &LayerView, stats: &[f32]) -> Option<f32> {
+/// cell's statistics in `view`'s layer, if the cell is usable, and the
+/// source's certainty of it (see [`Coupling::Confidence`]).
+fn source_probability(source: &Source, view: &LayerView, stats: &[f32]) -> Option<(f32, f32)> {
     match (source, view.layer.posterior(stats)) {
         (Source::Semantic { traversable, untraversable, .. }, Posterior::Categorical { evidence, prior }) => {
             // Only cells the semantic layer calls OCCUPIED carry class information.
@@ -28,13 +29,15 @@ fn source_probability(source: &Source, view: &LayerView, stats: &[f32]) -> Optio
                 return None;
             }
             let (a, b) = semantic_beta(evidence, prior, traversable, untraversable);
-            Some(beta_mode(a, b))
+            let total: f32 = evidence.iter().map(|e| e + prior).sum();
+            Some((beta_mode(a, b), a.max(b) / total))
         }
         (Source::Gaussian { low, high, .. }, Posterior::Gaussian { mean, variance }) => {
             if !view.layer.state(Some(stats)).is_known() {
                 return None;
             }
-            Some(probability_in_interval(mean, variance, *low, *high))
+            let p = probability_in_interval(mean, variance, *low, *high);
+            Some((p, p.max(1.0 - p)))
         }
         _ => None,
     }
@@ -83,14 +86,18 @@ pub fn fold_exact(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &
             let (mut y, mut n) = (0.0f32, 0.0f32);
             for (s, ((source, view), reader)) in sources.iter().zip(readers).zip(&mut near).enumerate() {
                 let prob = match (source, view, reader) {
-                    (Source::Network, _, _) => network.map(|t| t[i]).filter(|v| v.is_finite()),
+                    (Source::Network, _, _) => network.map(|t| (t[i], 1.0)).filter(|v| v.0.is_finite()),
                     (_, Some(v), Some(r)) => r.stats_at(p).and_then(|stats| source_probability(source, v, &stats)),
                     _ => None,
                 };
-                if let Some(prob) = prob {
-                    let sample = coupling_of(source) == Coupling::Sample && !matches!(source, Source::Network);
-                    y += measurement(prob, sample, ctx.seed, base ^ s as u64, scan.sequence, i as u64);
-                    n += 1.0;
+                if let Some((prob, certainty)) = prob {
+                    let coupling = coupling_of(source);
+                    let sample = coupling == Coupling::Sample && !matches!(source, Source::Network);
+                    let w = coupling.weight(certainty);
+                    if w > 0.0 {
+                        y += w * measurement(prob, sample, ctx.seed, base ^ s as u64, scan.sequence, i as u64);
+                        n += w;
+                    }
                 }
             }
             (n > 0.0).then_some((p, y, n))
@@ -141,7 +148,7 @@ pub fn fold_la3dm(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &
                     .par_iter()
                     .enumerate()
                     .map(|(j, &p)| {
-                        view.stats_at(p).and_then(|stats| source_probability(source, view, &stats)).map(|prob| {
+                        view.stats_at(p).and_then(|stats| source_probability(source, view, &stats)).map(|(prob, _)| {
                             (
                                 p,
                                 measurement(
