@@ -33,12 +33,21 @@ TRAVERSABLE_LUT = np.array([c[2] for c in PROCEDURAL_CLASSES] + [0] * (256 - len
                            dtype=np.uint8)
 
 
-def normalize(rgb_uint8: np.ndarray) -> torch.Tensor:
-    """HxWx3 uint8 -> 3xHxW float32, ImageNet-normalised."""
-    x = torch.from_numpy(np.ascontiguousarray(rgb_uint8)).permute(2, 0, 1).float() / 255.0
+def to_unit(rgb_uint8: np.ndarray) -> torch.Tensor:
+    """HxWx3 uint8 -> 3xHxW float32 in [0, 1]."""
+    return torch.from_numpy(np.ascontiguousarray(rgb_uint8)).permute(2, 0, 1).float() / 255.0
+
+
+def normalize_unit(x: torch.Tensor) -> torch.Tensor:
+    """3xHxW in [0, 1] -> ImageNet-normalised."""
     mean = torch.tensor(IMAGENET_MEAN)[:, None, None]
     std = torch.tensor(IMAGENET_STD)[:, None, None]
     return (x - mean) / std
+
+
+def normalize(rgb_uint8: np.ndarray) -> torch.Tensor:
+    """HxWx3 uint8 -> 3xHxW float32, ImageNet-normalised."""
+    return normalize_unit(to_unit(rgb_uint8))
 
 
 def semantic_to_traversability(sem: np.ndarray) -> np.ndarray:
@@ -107,10 +116,15 @@ class ProceduralDataset(torch.utils.data.Dataset):
         rng = np.random.default_rng([self.seed, i])
         return make_procedural_sample(rng, self.height, self.width)
 
-    def __getitem__(self, i: int):
+    def unit(self, i: int):
+        """Sample ``i`` with its image in [0, 1] (before normalisation, for augmentation)."""
         rgb, sem, trav = self.raw(i)
-        return normalize(rgb), {"semantic": torch.from_numpy(sem.astype(np.int64)),
-                                "traversability": torch.from_numpy(trav.astype(np.int64))}
+        return to_unit(rgb), {"semantic": torch.from_numpy(sem.astype(np.int64)),
+                              "traversability": torch.from_numpy(trav.astype(np.int64))}
+
+    def __getitem__(self, i: int):
+        x, targets = self.unit(i)
+        return normalize_unit(x), targets
 
 
 def write_procedural_folder(root: str, n: int = 8, height: int = 64, width: int = 64,
@@ -131,37 +145,48 @@ def write_procedural_folder(root: str, n: int = 8, height: int = 64, width: int 
 
 
 class FolderDataset(torch.utils.data.Dataset):
-    def __init__(self, root: str, tasks: Sequence[str] = ("semantic", "traversability")):
-        self.root = root
+    """The samples of one folder, or of several one after the other (several worlds)."""
+
+    def __init__(self, root, tasks: Sequence[str] = ("semantic", "traversability")):
+        roots = [root] if isinstance(root, str) else list(root)
+        self.root = roots[0]
         self.tasks = list(tasks)
-        rgb_dir = os.path.join(root, "rgb")
-        if not os.path.isdir(rgb_dir):
-            raise FileNotFoundError(f"{rgb_dir} does not exist")
-        self.names: List[str] = sorted(f for f in os.listdir(rgb_dir) if f.endswith(".png"))
-        for t in self.tasks:
-            missing = [n for n in self.names if not os.path.exists(os.path.join(root, t, n))]
-            if missing:
-                raise FileNotFoundError(f"{len(missing)} label files missing in {t}/, e.g. {missing[0]}")
+        self.names: List[Tuple[str, str]] = []
+        for r in roots:
+            rgb_dir = os.path.join(r, "rgb")
+            if not os.path.isdir(rgb_dir):
+                raise FileNotFoundError(f"{rgb_dir} does not exist")
+            names = sorted(f for f in os.listdir(rgb_dir) if f.endswith(".png"))
+            for t in self.tasks:
+                missing = [n for n in names if not os.path.exists(os.path.join(r, t, n))]
+                if missing:
+                    raise FileNotFoundError(f"{len(missing)} label files missing in {r}/{t}/, e.g. {missing[0]}")
+            self.names.extend((r, n) for n in names)
 
     def __len__(self) -> int:
         return len(self.names)
 
-    def _load(self, sub: str, name: str, mode: str) -> np.ndarray:
+    def _load(self, sub: str, at: Tuple[str, str], mode: str) -> np.ndarray:
         from PIL import Image
 
-        with Image.open(os.path.join(self.root, sub, name)) as im:
+        with Image.open(os.path.join(at[0], sub, at[1])) as im:
             return np.array(im.convert(mode))
 
-    def __getitem__(self, i: int):
-        name = self.names[i]
-        rgb = self._load("rgb", name, "RGB")
+    def unit(self, i: int):
+        """Sample ``i`` with its image in [0, 1] (before normalisation, for augmentation)."""
+        at = self.names[i]
+        rgb = self._load("rgb", at, "RGB")
         targets: Dict[str, torch.Tensor] = {}
         for t in self.tasks:
-            lab = self._load(t, name, "L")
+            lab = self._load(t, at, "L")
             if lab.shape != rgb.shape[:2]:
-                raise ValueError(f"{t}/{name}: label size {lab.shape} != image size {rgb.shape[:2]}")
+                raise ValueError(f"{at[0]}/{t}/{at[1]}: label size {lab.shape} != image size {rgb.shape[:2]}")
             targets[t] = torch.from_numpy(lab.astype(np.int64))
-        return normalize(rgb), targets
+        return to_unit(rgb), targets
+
+    def __getitem__(self, i: int):
+        x, targets = self.unit(i)
+        return normalize_unit(x), targets
 
     def infer_num_classes(self) -> Dict[str, int]:
         """Largest non-ignore label + 1 per task (traversability at least 2)."""

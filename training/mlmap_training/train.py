@@ -1,7 +1,12 @@
 """Seeded, reproducible training loop (SGD + poly LR) and CLI.
 
-    python -m mlmap_training.train --data DIR --out DIR [--variant mtl_attention] ...
+    python -m mlmap_training.train --data DIR [DIR ...] --out DIR [--variant mtl_attention] ...
     python -m mlmap_training.train --procedural 32 --out DIR      # synthetic data
+
+With ``--val-data`` (folders of worlds never trained on) the model is scored
+every ``--val-every`` iterations and the best one by the mean of the tasks'
+validation mIoU is kept (model selection); ``--augment`` flips, crops,
+colour-jitters and adds noise to each training sample (``augment.py``).
 """
 
 from __future__ import annotations
@@ -18,7 +23,8 @@ import numpy as np
 import torch
 
 from . import IGNORE_INDEX
-from .data import FolderDataset, ProceduralDataset, collate
+from .augment import augment
+from .data import FolderDataset, ProceduralDataset, collate, normalize_unit
 from .loss import multitask_loss
 from .metrics import ConfusionMeter
 from .model import ModelConfig, SegmentationModel, VARIANTS
@@ -37,6 +43,8 @@ class TrainConfig:
     task_weights: Dict[str, float] = field(default_factory=dict)
     seed: int = 0
     log_every: int = 10
+    augment: bool = False
+    val_every: int = 0
 
 
 def seed_everything(seed: int) -> None:
@@ -49,13 +57,24 @@ def poly_lr(base_lr: float, it: int, max_it: int, power: float) -> float:
     return base_lr * (1.0 - it / max_it) ** power
 
 
-def train(model: SegmentationModel, dataset, cfg: TrainConfig, log=None) -> List[Dict[str, float]]:
+def train(model: SegmentationModel, dataset, cfg: TrainConfig, log=None,
+          validate=None) -> List[Dict[str, float]]:
     """Train in place; returns per-iteration {'total', task: loss, 'lr'}.
 
     Deterministic for a given seed, dataset and thread count: the model is not
     re-initialised here (build it after ``seed_everything``), the sampling order
-    comes from a dedicated torch.Generator seeded with ``cfg.seed``."""
+    comes from a dedicated torch.Generator seeded with ``cfg.seed``, the
+    augmentation from another. ``validate(iteration)`` is called every
+    ``cfg.val_every`` iterations and after the last (the model in eval mode)."""
     gen = torch.Generator().manual_seed(cfg.seed)
+    aug_gen = torch.Generator().manual_seed(cfg.seed + 1)
+
+    def sample(i: int):
+        if not cfg.augment:
+            return dataset[i]
+        image, targets = augment(*dataset.unit(i), aug_gen)
+        return normalize_unit(image), targets
+
     params = [p for p in model.parameters() if p.requires_grad]
     opt = torch.optim.SGD(params, lr=cfg.lr, momentum=cfg.momentum,
                           weight_decay=cfg.weight_decay)
@@ -68,7 +87,7 @@ def train(model: SegmentationModel, dataset, cfg: TrainConfig, log=None) -> List
             if not order:
                 order = torch.randperm(len(dataset), generator=gen).tolist()
             idx.append(order.pop(0))
-        images, targets = collate([dataset[i] for i in idx])
+        images, targets = collate([sample(i) for i in idx])
         lr = poly_lr(cfg.lr, it, cfg.iterations, cfg.poly_power)
         for g in opt.param_groups:
             g["lr"] = lr
@@ -83,6 +102,10 @@ def train(model: SegmentationModel, dataset, cfg: TrainConfig, log=None) -> List
         history.append(rec)
         if log is not None and (it % cfg.log_every == 0 or it == cfg.iterations - 1):
             log(rec)
+        last = it == cfg.iterations - 1
+        if validate is not None and ((cfg.val_every and (it + 1) % cfg.val_every == 0) or last):
+            validate(it)
+            model.train()
     return history
 
 
@@ -115,9 +138,11 @@ def load_checkpoint(path: str) -> SegmentationModel:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     src = ap.add_mutually_exclusive_group(required=True)
-    src.add_argument("--data", help="folder with rgb/, semantic/, traversability/")
+    src.add_argument("--data", nargs="+", help="folders with rgb/, semantic/, traversability/")
     src.add_argument("--procedural", type=int, metavar="N", help="use N synthetic images")
-    ap.add_argument("--val-data", help="optional validation folder (same layout)")
+    ap.add_argument("--val-data", nargs="+", help="validation folders (same layout): model selection")
+    ap.add_argument("--val-every", type=int, default=0, help="validate every N iterations (0: at the end)")
+    ap.add_argument("--augment", action="store_true", help="flips, crops, colour jitter, noise")
     ap.add_argument("--out", required=True, help="output directory")
     ap.add_argument("--variant", choices=VARIANTS, default="mtl_attention")
     ap.add_argument("--freeze-shared", action="store_true")
@@ -165,22 +190,41 @@ def main(argv=None) -> int:
                       momentum=a.momentum, weight_decay=a.weight_decay,
                       poly_power=a.poly_power, wt_bound=a.wt_bound,
                       loss_reduction=a.loss_reduction, seed=a.seed,
+                      augment=a.augment, val_every=a.val_every,
                       task_weights={"semantic": a.semantic_weight,
                                     "traversability": a.traversability_weight})
     seed_everything(a.seed)
     model = SegmentationModel(ModelConfig.preset(a.preset, **kw))
+    val_ds = FolderDataset(a.val_data, list(tasks)) if a.val_data else None
+    # Model selection: the state with the best mean validation mIoU.
+    selection = {"history": [], "best": None, "state": None}
+
+    def validate(it: int) -> None:
+        miou = evaluate(model, val_ds)
+        score = sum(miou.values()) / len(miou)
+        rec = {"iteration": it, "val_miou": miou, "score": score}
+        selection["history"].append(rec)
+        print(json.dumps(rec), flush=True)
+        if selection["best"] is None or score > selection["best"]["score"]:
+            selection["best"] = rec
+            selection["state"] = {k: v.detach().clone() for k, v in model.state_dict().items()}
+
     t0 = time.time()
     log_path = os.path.join(a.out, "train_log.jsonl")
     with open(log_path, "w") as f:
         def log(rec):
             print(json.dumps(rec), flush=True)
             f.write(json.dumps(rec) + "\n")
-        history = train(model, ds, cfg, log)
+        history = train(model, ds, cfg, log, validate if val_ds is not None else None)
+    if selection["state"] is not None:
+        model.load_state_dict(selection["state"])
     result = {"model_config": model.config.to_dict(), "train_config": asdict(cfg),
               "seconds": time.time() - t0, "final": history[-1],
               "train_miou": evaluate(model, ds)}
-    if a.val_data:
-        result["val_miou"] = evaluate(model, FolderDataset(a.val_data, list(tasks)))
+    if val_ds is not None:
+        result["val_miou"] = selection["best"]["val_miou"]
+        result["best_iteration"] = selection["best"]["iteration"]
+        result["val_history"] = selection["history"]
     save_checkpoint(os.path.join(a.out, "model.pt"), model, {"train_config": asdict(cfg)})
     with open(os.path.join(a.out, "result.json"), "w") as f:
         json.dump(result, f, indent=2)
