@@ -237,8 +237,9 @@ fn class_list(v: &Value, what: &str) -> Result<Vec<u32>> {
 }
 
 /// Certainty below which a `coupling: confidence` source counts for nothing,
-/// unless `certainty_floor` says otherwise (set on validation worlds; docs/benchmarks.md).
-pub const CERTAINTY_FLOOR: f64 = 0.5;
+/// unless `certainty_floor` says otherwise: the best on the validation worlds
+/// with the trained network (docs/benchmarks.md, "Confidence-weighted coupling").
+pub const CERTAINTY_FLOOR: f64 = 0.9;
 
 fn coupling(m: &serde_yaml_ng::Mapping) -> Result<Coupling> {
     let coupling = match m.get("coupling").and_then(Value::as_str) {
