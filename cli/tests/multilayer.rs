@@ -63,13 +63,14 @@ fn gaussian_layer_matches_the_closed_form() {
     assert!((v.p.unwrap() - 0.8).abs() < 0.02, "{v:?}");
 }
 
+/// A semantic layer of 4 classes (road 1, wall 2 and 3 in the tests' class sets).
+fn four_class_semantic() -> SemanticLayer {
+    SemanticLayer::new("semantic", SemanticParams { num_class: 4, prior: 0.001, class_names: vec![] }, Compat::Exact)
+        .unwrap()
+}
+
 fn coupled_map(coupling: Coupling) -> Map {
-    let semantic = SemanticLayer::new(
-        "semantic",
-        SemanticParams { num_class: 4, prior: 0.001, class_names: vec![] },
-        Compat::Exact,
-    )
-    .unwrap();
+    let semantic = four_class_semantic();
     let source =
         Source::Semantic { layer: "semantic".into(), traversable: vec![1], untraversable: vec![2, 3], coupling };
     let coupled = TraversabilityParams { prior_a: 0.001, prior_b: 0.001, sources: vec![source] };
@@ -147,12 +148,7 @@ fn sampled_coupling_depends_on_the_seed_only() {
 }
 
 fn coupled_layers() -> Vec<Box<dyn Layer>> {
-    let semantic = SemanticLayer::new(
-        "semantic",
-        SemanticParams { num_class: 4, prior: 0.001, class_names: vec![] },
-        Compat::Exact,
-    )
-    .unwrap();
+    let semantic = four_class_semantic();
     let source = Source::Semantic {
         layer: "semantic".into(),
         traversable: vec![1],
@@ -198,12 +194,7 @@ fn a_gaussian_layer_feeds_traversability_through_its_interval_probability() {
 
 /// Network-only traversability beside network + semantic with `coupling`.
 fn confidence_map(coupling: Coupling) -> Map {
-    let semantic = SemanticLayer::new(
-        "semantic",
-        SemanticParams { num_class: 4, prior: 0.001, class_names: vec![] },
-        Compat::Exact,
-    )
-    .unwrap();
+    let semantic = four_class_semantic();
     let source =
         Source::Semantic { layer: "semantic".into(), traversable: vec![1], untraversable: vec![2, 3], coupling };
     let coupled = TraversabilityParams { prior_a: 0.001, prior_b: 0.001, sources: vec![Source::Network, source] };
