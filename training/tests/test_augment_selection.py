@@ -53,3 +53,22 @@ def test_validation_selects_the_best_iteration(tmp_path):
     # The saved model is the selected one, not the last.
     saved = evaluate(load_checkpoint(str(out / "model.pt")), FolderDataset(val))
     assert all(abs(saved[t] - best["val_miou"][t]) < 1e-9 for t in saved), (saved, best)
+
+
+def test_onnx_scores_match_the_torch_model(tmp_path):
+    import pytest
+
+    pytest.importorskip("onnxruntime")
+    from mlmap_training.evaluate import evaluate_onnx
+    from mlmap_training.export import export_onnx
+
+    data = write_procedural_folder(str(tmp_path / "data"), n=4, height=32, width=32, seed=4)
+    out = tmp_path / "out"
+    assert main(["--data", data, "--out", str(out), "--iterations", "4", "--batch-size", "2", "--width", "4",
+                 "--lr", "0.01"]) == 0
+    model = load_checkpoint(str(out / "model.pt"))
+    path = export_onnx(model, str(tmp_path / "m.onnx"))
+    want = evaluate(model, FolderDataset(data))
+    got = evaluate_onnx(path, [data], dict(model.config.tasks))
+    assert set(got) == set(want)
+    assert all(abs(got[t] - want[t]) < 1e-3 for t in want), (got, want)
