@@ -5,7 +5,8 @@
 # IoU of single-frame segmentation, traversability mapping and semantic-
 # traversability mapping, in reprojection and in voxels.
 # Usage: scripts/coupling-table.sh OUT "SEEDS" [COUPLING...]   (after cargo build --release;
-# MLMAP names another mlmap binary). COUPLING: sample, expected or confidence:FLOOR
+# MLMAP names another mlmap binary, NETS the networks: default "simulated network").
+# COUPLING: sample, expected or confidence:FLOOR
 # (default: sample expected confidence:0.5 confidence:0.7 confidence:0.9).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,7 +17,7 @@ shift 2
 COUPLINGS=${*:-sample expected confidence:0.5 confidence:0.7 confidence:0.9}
 mkdir -p "$O"
 for seed in $SEEDS; do
-  for net in simulated network; do
+  for net in ${NETS:-simulated network}; do
     model=(); [ "$net" = network ] && model=(--model models/mtl_tiny.onnx)
     for c in $COUPLINGS; do
       case $c in
