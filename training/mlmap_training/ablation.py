@@ -30,9 +30,9 @@ from typing import Dict, List, Optional
 
 import torch
 
-from . import IGNORE_INDEX, IMAGENET_MEAN, IMAGENET_STD
 from .data import FolderDataset
-from .metrics import ConfusionMeter, delta_mtl
+from .evaluate import evaluate_onnx
+from .metrics import delta_mtl
 from .model import ModelConfig, SegmentationModel
 from .report import write_report
 from .train import TrainConfig, evaluate, save_checkpoint, seed_everything, train
@@ -47,24 +47,6 @@ ROWS = [  # (name, paper setting, variant, freeze_shared)
 
 def n_params(module: torch.nn.Module) -> int:
     return sum(p.numel() for p in module.parameters())
-
-
-@torch.no_grad()
-def evaluate_onnx(path: str, dataset, tasks: Dict[str, int]) -> Dict[str, float]:
-    """Per-task mIoU of an exported model (input RGB in [0, 1]) on a dataset."""
-    import onnxruntime as ort
-
-    sess = ort.InferenceSession(path, providers=["CPUExecutionProvider"])
-    mean = torch.tensor(IMAGENET_MEAN)[:, None, None]
-    std = torch.tensor(IMAGENET_STD)[:, None, None]
-    meters = {t: ConfusionMeter(n, IGNORE_INDEX) for t, n in tasks.items()}
-    for i in range(len(dataset)):
-        image, targets = dataset[i]
-        rgb = (image * std + mean)[None].numpy()  # undo the dataset's normalisation
-        outs = sess.run([f"{t}_logits" for t in tasks], {"image": rgb})
-        for (t, m), o in zip(meters.items(), outs):
-            m.update(o.argmax(1), targets[t][None].numpy())
-    return {t: m.miou() for t, m in meters.items()}
 
 
 def run_ablation(train_ds, val_ds, model_cfg: ModelConfig, train_cfg: TrainConfig, out: str,

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
-from typing import Dict, Sequence
+from typing import Dict
 
 import numpy as np
 
@@ -21,16 +21,17 @@ from .export import output_names
 from .metrics import ConfusionMeter
 
 
-def evaluate_onnx(path: str, folders: Sequence[str], classes: Dict[str, int]) -> Dict[str, float]:
+def evaluate_onnx(path: str, dataset, classes: Dict[str, int]) -> Dict[str, float]:
+    """Per-task mIoU of an exported model on ``dataset`` (a ``FolderDataset``
+    or ``ProceduralDataset``: its images are read in [0, 1], as the graph takes them)."""
     import onnxruntime as ort
 
     sess = ort.InferenceSession(path, providers=["CPUExecutionProvider"])
     tasks = list(classes)
     names = output_names(tasks)
-    ds = FolderDataset(list(folders), tasks)
     meters = {t: ConfusionMeter(classes[t], IGNORE_INDEX) for t in tasks}
-    for i in range(len(ds)):
-        image, targets = ds.unit(i)
+    for i in range(len(dataset)):
+        image, targets = dataset.unit(i)
         out = sess.run(names, {"image": image[None].numpy()})
         for t, logits in zip(tasks, out):
             meters[t].update(np.argmax(logits, axis=1), targets[t][None].numpy())
@@ -43,8 +44,10 @@ def main(argv=None) -> int:
     ap.add_argument("--data", nargs="+", required=True, help="folders with rgb/, semantic/, traversability/")
     ap.add_argument("--semantic-classes", type=int, default=14)
     a = ap.parse_args(argv)
-    miou = evaluate_onnx(a.onnx, a.data, {"semantic": a.semantic_classes, "traversability": 2})
-    print(json.dumps({"onnx": a.onnx, "frames": len(FolderDataset(a.data)), "miou": miou}))
+    classes = {"semantic": a.semantic_classes, "traversability": 2}
+    dataset = FolderDataset(a.data, list(classes))
+    miou = evaluate_onnx(a.onnx, dataset, classes)
+    print(json.dumps({"onnx": a.onnx, "frames": len(dataset), "miou": miou}))
     return 0
 
 

@@ -69,6 +69,6 @@ def test_onnx_scores_match_the_torch_model(tmp_path):
     model = load_checkpoint(str(out / "model.pt"))
     path = export_onnx(model, str(tmp_path / "m.onnx"))
     want = evaluate(model, FolderDataset(data))
-    got = evaluate_onnx(path, [data], dict(model.config.tasks))
+    got = evaluate_onnx(path, FolderDataset(data), dict(model.config.tasks))
     assert set(got) == set(want)
     assert all(abs(got[t] - want[t]) < 1e-3 for t in want), (got, want)
