@@ -18,13 +18,7 @@ pub struct TraversabilityLayer {
 impl TraversabilityLayer {
     pub fn new(name: &str, params: TraversabilityParams, compat: Compat) -> Result<Self> {
         params.validate().map_err(|r| MapError::layer(name, r))?;
-        let confidence = params.sources.iter().any(|s| {
-            matches!(
-                s,
-                Source::Semantic { coupling: Coupling::Confidence { .. }, .. }
-                    | Source::Gaussian { coupling: Coupling::Confidence { .. }, .. }
-            )
-        });
+        let confidence = params.sources.iter().any(|s| matches!(s.coupling(), Coupling::Confidence { .. }));
         if confidence && compat == Compat::La3dm {
             // The original's sequence binarises pseudo-labels by majority per voxel: no weights.
             return Err(MapError::layer(name, "coupling `confidence` needs `compat: exact`"));

@@ -42,6 +42,16 @@ pub enum Source {
     Gaussian { layer: String, low: f32, high: f32, coupling: Coupling },
 }
 
+impl Source {
+    /// How the source's probability becomes a measurement (the network's is used as it is).
+    pub fn coupling(&self) -> Coupling {
+        match self {
+            Source::Semantic { coupling, .. } | Source::Gaussian { coupling, .. } => *coupling,
+            Source::Network => Coupling::Expected,
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TraversabilityParams {
     pub prior_a: f32,
@@ -72,10 +82,8 @@ impl TraversabilityParams {
                 }
                 _ => {}
             }
-            if let Source::Semantic { coupling: Coupling::Confidence { floor }, .. }
-            | Source::Gaussian { coupling: Coupling::Confidence { floor }, .. } = s
-            {
-                if !(0.0..1.0).contains(floor) {
+            if let Coupling::Confidence { floor } = s.coupling() {
+                if !(0.0..1.0).contains(&floor) {
                     return Err(format!("certainty_floor {floor} must be in [0, 1)"));
                 }
             }

@@ -20,8 +20,10 @@ use crate::pseudo::{beta_mode, measurement, semantic_beta};
 
 /// Probability of "traversable" that a posterior-reading source gives from a
 /// cell's statistics in `view`'s layer, if the cell is usable, and the
-/// source's certainty of it (see [`Coupling::Confidence`]).
+/// source's certainty of it where its coupling weighs by that
+/// ([`Coupling::Confidence`]; 1 otherwise).
 fn source_probability(source: &Source, view: &LayerView, stats: &[f32]) -> Option<(f32, f32)> {
+    let weighs = matches!(source.coupling(), Coupling::Confidence { .. });
     match (source, view.layer.posterior(stats)) {
         (Source::Semantic { traversable, untraversable, .. }, Posterior::Categorical { evidence, prior }) => {
             // Only cells the semantic layer calls OCCUPIED carry class information.
@@ -29,15 +31,15 @@ fn source_probability(source: &Source, view: &LayerView, stats: &[f32]) -> Optio
                 return None;
             }
             let (a, b) = semantic_beta(evidence, prior, traversable, untraversable);
-            let total: f32 = evidence.iter().map(|e| e + prior).sum();
-            Some((beta_mode(a, b), a.max(b) / total))
+            let certainty = if weighs { a.max(b) / evidence.iter().map(|e| e + prior).sum::<f32>() } else { 1.0 };
+            Some((beta_mode(a, b), certainty))
         }
         (Source::Gaussian { low, high, .. }, Posterior::Gaussian { mean, variance }) => {
             if !view.layer.state(Some(stats)).is_known() {
                 return None;
             }
             let p = probability_in_interval(mean, variance, *low, *high);
-            Some((p, p.max(1.0 - p)))
+            Some((p, if weighs { p.max(1.0 - p) } else { 1.0 }))
         }
         _ => None,
     }
@@ -58,13 +60,6 @@ fn fresh_readers<'c, 'a>(ctx: &'c UpdateContext<'a>, sources: &[Source]) -> Vec<
 
 /// Hits per run that share block readers (in voxel order, neighbours mostly share blocks).
 const READ_CHUNK: usize = 512;
-
-fn coupling_of(source: &Source) -> Coupling {
-    match source {
-        Source::Semantic { coupling, .. } | Source::Gaussian { coupling, .. } => *coupling,
-        Source::Network => Coupling::Expected,
-    }
-}
 
 /// Asks for `(positions, traversable measurements, measurement counts)` to be folded.
 fn fold_measurements(folds: &mut Folds, support: Support, positions: Vec<[f32; 3]>, y: &[f32], n: &[f32]) {
@@ -91,7 +86,7 @@ pub fn fold_exact(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &
                     _ => None,
                 };
                 if let Some((prob, certainty)) = prob {
-                    let coupling = coupling_of(source);
+                    let coupling = source.coupling();
                     let sample = coupling == Coupling::Sample && !matches!(source, Source::Network);
                     let w = coupling.weight(certainty);
                     if w > 0.0 {
@@ -153,7 +148,7 @@ pub fn fold_la3dm(ctx: &UpdateContext, folds: &mut Folds, name: &str, sources: &
                                 p,
                                 measurement(
                                     prob,
-                                    coupling_of(source) == Coupling::Sample,
+                                    source.coupling() == Coupling::Sample,
                                     ctx.seed,
                                     stream,
                                     scan.sequence,
