@@ -45,11 +45,6 @@ def normalize_unit(x: torch.Tensor) -> torch.Tensor:
     return (x - mean) / std
 
 
-def normalize(rgb_uint8: np.ndarray) -> torch.Tensor:
-    """HxWx3 uint8 -> 3xHxW float32, ImageNet-normalised."""
-    return normalize_unit(to_unit(rgb_uint8))
-
-
 def semantic_to_traversability(sem: np.ndarray) -> np.ndarray:
     trav = TRAVERSABLE_LUT[sem]
     trav[sem == IGNORE_INDEX] = IGNORE_INDEX
@@ -149,7 +144,6 @@ class FolderDataset(torch.utils.data.Dataset):
 
     def __init__(self, root, tasks: Sequence[str] = ("semantic", "traversability")):
         roots = [root] if isinstance(root, str) else list(root)
-        self.root = roots[0]
         self.tasks = list(tasks)
         self.names: List[Tuple[str, str]] = []
         for r in roots:

@@ -196,18 +196,9 @@ def main(argv=None) -> int:
     seed_everything(a.seed)
     model = SegmentationModel(ModelConfig.preset(a.preset, **kw))
     val_ds = FolderDataset(a.val_data, list(tasks)) if a.val_data else None
-    # Model selection: the state with the best mean validation mIoU.
-    selection = {"history": [], "best": None, "state": None}
-
-    def validate(it: int) -> None:
-        miou = evaluate(model, val_ds)
-        score = sum(miou.values()) / len(miou)
-        rec = {"iteration": it, "val_miou": miou, "score": score}
-        selection["history"].append(rec)
-        print(json.dumps(rec), flush=True)
-        if selection["best"] is None or score > selection["best"]["score"]:
-            selection["best"] = rec
-            selection["state"] = {k: v.detach().clone() for k, v in model.state_dict().items()}
+    # Model selection: every validation's record, and the state of the best mean mIoU (the first on a tie).
+    val_history: List[dict] = []
+    best_state = None
 
     t0 = time.time()
     log_path = os.path.join(a.out, "train_log.jsonl")
@@ -215,16 +206,25 @@ def main(argv=None) -> int:
         def log(rec):
             print(json.dumps(rec), flush=True)
             f.write(json.dumps(rec) + "\n")
+
+        def validate(it: int) -> None:
+            nonlocal best_state
+            miou = evaluate(model, val_ds)
+            rec = {"iteration": it, "val_miou": miou, "score": sum(miou.values()) / len(miou)}
+            if all(rec["score"] > h["score"] for h in val_history):
+                best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
+            val_history.append(rec)
+            log(rec)
+
         history = train(model, ds, cfg, log, validate if val_ds is not None else None)
-    if selection["state"] is not None:
-        model.load_state_dict(selection["state"])
+    if best_state is not None:
+        model.load_state_dict(best_state)
     result = {"model_config": model.config.to_dict(), "train_config": asdict(cfg),
               "seconds": time.time() - t0, "final": history[-1],
               "train_miou": evaluate(model, ds)}
-    if val_ds is not None:
-        result["val_miou"] = selection["best"]["val_miou"]
-        result["best_iteration"] = selection["best"]["iteration"]
-        result["val_history"] = selection["history"]
+    if val_history:
+        best = max(val_history, key=lambda h: h["score"])
+        result.update(val_miou=best["val_miou"], best_iteration=best["iteration"], val_history=val_history)
     save_checkpoint(os.path.join(a.out, "model.pt"), model, {"train_config": asdict(cfg)})
     with open(os.path.join(a.out, "result.json"), "w") as f:
         json.dump(result, f, indent=2)
